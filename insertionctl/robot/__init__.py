@@ -1,0 +1,1 @@
+"""Robot interface and Pinocchio kinematics; a real UR5e backend can implement `Robot` too."""

@@ -1,0 +1,379 @@
+"""The simulated UR5e cell: arm, gripper holding the plug, wrist cameras, F/T sensor, scene.
+
+Timing follows the paper's UR5e set-up: physics at 1 kHz, the Cartesian target (setpoint)
+updated at 125 Hz, the F/T sensor sampled at 500 Hz. A command sets a goal pose; every
+control tick the setpoint moves towards it at bounded linear and angular speed, and the
+torque-level impedance law tracks the setpoint at every physics step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as pb
+
+from insertionctl.pose import Pose, quaternion_from_rotation, rotation_from_rotvec
+from insertionctl.robot.arm_model import GripperGeometry, arm_urdf_text
+from insertionctl.robot.impedance import ImpedanceGains, impedance_torques, pose_error
+from insertionctl.robot.interface import Observation, Wrench
+from insertionctl.robot.kinematics import Kinematics
+from insertionctl.robot.setpoint import MotionLimits, SetpointGenerator
+from insertionctl.sim.bodies import body_pose, inertial_offset, set_body_pose
+from insertionctl.sim.cameras import CameraConfig, StereoRenderer
+from insertionctl.sim.exceptions import SimulationUnstable
+from insertionctl.sim.scene import SceneBodies, build_scene
+from insertionctl.spec.frames import final_tcp_in_world, inserted_plug_in_world, plug_in_tcp
+from insertionctl.spec.task import TaskSpec
+
+ARM_JOINTS = (1, 2, 3, 4, 5, 6)  # PyBullet joint i+1 is Pinocchio q[i]; joint 0 is fixed
+FT_JOINT = 9  # tool0 -> gripper_palm
+TCP_LINK = 12
+FINGER_LINKS = (10, 11)
+HOME_Q = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])  # elbow up, tool down, near the board
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    dt: float = 1e-3  # physics step (s)
+    control_period: int = 8  # physics steps per setpoint update: 125 Hz
+    ft_period: int = 2  # physics steps per F/T sample: 500 Hz
+    solver_iterations: int = 50
+    max_joint_speed: float = 6.0  # above this the simulation is declared unstable (rad/s)
+    max_penetration: float = 0.002  # deeper contact is declared unstable (m)
+    slip_threshold: float = 2e-4  # grasp drift (m) after which a slipping plug stays where it went
+    gains: ImpedanceGains = field(default_factory=ImpedanceGains)
+    motion: MotionLimits = field(default_factory=MotionLimits)
+    cameras: CameraConfig = field(default_factory=CameraConfig)
+
+
+@dataclass(frozen=True)
+class Grip:
+    """The plug in the fingers for one trial: where it actually is relative to the TCP."""
+
+    offset: tuple[float, float, float]  # TCP in the plug frame (m), lateral x, y and height z
+    angle: tuple[float, float, float]  # plug roll, pitch, yaw in the fingers (rad)
+
+    def plug_in_tcp(self) -> Pose:
+        return plug_in_tcp(self.offset[2], self.offset[:2], self.angle)
+
+
+def nominal_grip(spec: TaskSpec) -> Grip:
+    g = spec.grasp
+    return Grip((g.offset[0], g.offset[1], g.height), g.angle)
+
+
+def sample_grip(spec: TaskSpec, rng: np.random.Generator) -> Grip:
+    """The nominal grasp plus the spec's per-trial uniform noise."""
+    g = spec.grasp
+    dp = rng.uniform(-1.0, 1.0, 3) * np.asarray(g.noise_position)
+    da = rng.uniform(-1.0, 1.0, 3) * np.asarray(g.noise_angle)
+    return Grip((g.offset[0] + dp[0], g.offset[1] + dp[1], g.height + dp[2]), tuple(np.asarray(g.angle) + da))
+
+
+class SimCell:
+    """A `Robot` in PyBullet for one task. Call `reset` before each trial."""
+
+    def __init__(self, spec: TaskSpec, config: SimConfig | None = None, cameras: bool = True):
+        self.spec = spec
+        self.cfg = config or SimConfig()
+        self.gripper = GripperGeometry(finger_gap=spec.grasp.finger_gap)
+        self.client = pb.connect(pb.DIRECT)
+        pb.setPhysicsEngineParameter(fixedTimeStep=self.cfg.dt, numSolverIterations=self.cfg.solver_iterations,
+                                     physicsClientId=self.client)
+        pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
+        self._load_arm()
+        self.final_pose = final_tcp_in_world(spec.board, spec.socket, spec.grasp)
+        self.inserted_plug = inserted_plug_in_world(spec.board, spec.socket)
+        self.grip = nominal_grip(spec)
+        self.bodies: SceneBodies = build_scene(self.client, spec, self._plug_pose_for(self.final_pose, self.grip), physics=True)
+        self.renderer = None
+        self.render_bodies = None
+        if cameras:
+            self.renderer = StereoRenderer(self.cfg.cameras)
+            self.render_bodies = build_scene(self.renderer.client, spec, self.inserted_plug, physics=False)
+            self._render_fingers = self._build_render_fingers()
+        self._constraint = None
+        self._steps = 0
+        self._q = HOME_Q.copy()
+        self._dq = np.zeros(6)
+        self._setpoints = SetpointGenerator(self.final_pose, self.cfg.motion)
+        self._goal = self.final_pose
+        self._ft_raw = np.zeros(6)
+        self._ft_offset = np.zeros(6)
+
+    # ---------------------------------------------------------------- set-up
+    def _load_arm(self) -> None:
+        import tempfile
+        from pathlib import Path
+
+        plug = self.spec.plug
+        payload_com = self._plug_com_in_tcp(nominal_grip(self.spec))
+        text_pin = arm_urdf_text(self.gripper, payload_mass=plug.mass, payload_com=payload_com)
+        self.kin = Kinematics(text_pin)
+        # PyBullet gets the arm without the payload: the plug is its own body there
+        text = arm_urdf_text(self.gripper)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "ur5e_gripper.urdf"
+            path.write_text(text)
+            self.arm = pb.loadURDF(str(path), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                                   physicsClientId=self.client)
+        for link in range(-1, pb.getNumJoints(self.arm, physicsClientId=self.client)):
+            pb.changeDynamics(self.arm, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
+                              physicsClientId=self.client)
+        # the default velocity motors would fight the torque commands
+        pb.setJointMotorControlArray(self.arm, ARM_JOINTS, pb.VELOCITY_CONTROL, forces=[0.0] * 6,
+                                     physicsClientId=self.client)
+        pb.enableJointForceTorqueSensor(self.arm, FT_JOINT, True, physicsClientId=self.client)
+        self._tcp_in_tool0 = np.array([0.0, 0.0, self.gripper.tcp_distance])
+        self._payload = self._payload_model()
+
+    def _plug_com_in_tcp(self, grip: Grip) -> np.ndarray:
+        """Approximate plug centre of mass (the body's centre) in the TCP frame."""
+        pins_len = max(p.length for p in self.spec.plug.pins)
+        com_plug = np.array([0.0, 0.0, pins_len + self.spec.plug.body_size[2] / 2])
+        return grip.plug_in_tcp().transform_point(com_plug)
+
+    def _payload_model(self) -> tuple[float, np.ndarray]:
+        """Mass (kg) and centre of mass (tool0 frame) of everything the F/T sensor carries."""
+        g = self.gripper
+        masses = [g.palm_mass, g.finger_mass, g.finger_mass, self.spec.plug.mass]
+        palm_com = np.array([0.0, 0.0, g.palm_size[2] / 2])
+        finger_z = g.tcp_distance - g.finger_size[2] / 2 + 0.005
+        fy = g.finger_gap / 2 + g.finger_size[1] / 2
+        plug_com = self._tcp_in_tool0 + self._plug_com_in_tcp(self.grip if hasattr(self, "grip") else nominal_grip(self.spec))
+        coms = [palm_com, np.array([0.0, fy, finger_z]), np.array([0.0, -fy, finger_z]), plug_com]
+        m = float(sum(masses))
+        return m, sum(mi * ci for mi, ci in zip(masses, coms)) / m
+
+    def _build_render_fingers(self) -> list[int]:
+        from insertionctl.geometry.primitives import Box
+        from insertionctl.sim.bodies import create_body
+
+        fx, fy, fz = self.gripper.finger_size
+        return [
+            create_body(self.renderer.client, [Box((fx / 2, fy / 2, fz / 2), (0.0, 0.0, 0.0), 0.0)], Pose.identity(),
+                        [0.6, 0.6, 0.62, 1.0], collision=False)
+            for _ in FINGER_LINKS
+        ]
+
+    def _plug_pose_for(self, tcp: Pose, grip: Grip) -> Pose:
+        return tcp @ grip.plug_in_tcp()
+
+    # ---------------------------------------------------------------- episodes
+    def reset(self, tcp: Pose, grip: Grip | None = None, lock_angle: float = 0.0) -> None:
+        """Start an episode with the TCP at `tcp` (free space) holding the plug per `grip`
+        (default: the nominal grasp); the lock cylinder, if any, at `lock_angle`."""
+        self.grip = grip or nominal_grip(self.spec)
+        self._payload = self._payload_model()
+        q = self.kin.inverse(tcp, HOME_Q)
+        self._set_joints(q)
+        plug_pose = self._plug_pose_for(tcp, self.grip)
+        set_body_pose(self.client, self.bodies.plug, plug_pose)
+        pb.resetBaseVelocity(self.bodies.plug, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+        if self.bodies.lock is not None:
+            pb.resetJointState(self.bodies.lock, 0, lock_angle, 0.0, physicsClientId=self.client)
+        self._attach_plug(self.grip.plug_in_tcp())
+        self._steps = 0
+        self._setpoints.reset(tcp)
+        self._goal = tcp
+        # tare: what the sensor reads at rest, beyond the modelled payload weight, is offset
+        self._ft_offset = np.zeros(6)
+        self._step_physics(50)
+        self._ft_offset = self._measured_wrench_vector() if True else None
+        self._steps = 0
+
+    def _attach_plug(self, plug_in_tcp: Pose) -> None:
+        if self._constraint is not None:
+            pb.removeConstraint(self._constraint, physicsClientId=self.client)
+        force = self.spec.grasp.slip_force if self.spec.grasp.slip else 1000.0
+        # constraint frames are relative to each link's centre of mass; the TCP link's is at
+        # its origin, the plug's is not
+        child = inertial_offset(self.client, self.bodies.plug).inverse()
+        self._constraint = pb.createConstraint(
+            self.arm, TCP_LINK, self.bodies.plug, -1, pb.JOINT_FIXED, [0, 0, 0],
+            parentFramePosition=plug_in_tcp.position.tolist(),
+            childFramePosition=child.position.tolist(),
+            parentFrameOrientation=quaternion_from_rotation(plug_in_tcp.rotation).tolist(),
+            childFrameOrientation=quaternion_from_rotation(child.rotation).tolist(),
+            physicsClientId=self.client,
+        )
+        pb.changeConstraint(self._constraint, maxForce=force, physicsClientId=self.client)
+        self._held = plug_in_tcp
+
+    def _set_joints(self, q: np.ndarray) -> None:
+        for i, j in enumerate(ARM_JOINTS):
+            pb.resetJointState(self.arm, j, float(q[i]), 0.0, physicsClientId=self.client)
+        self._q = np.asarray(q, dtype=float).copy()
+        self._dq = np.zeros(6)
+
+    # ---------------------------------------------------------------- Robot interface
+    @property
+    def time(self) -> float:
+        return self._steps * self.cfg.dt
+
+    def command(self, target: Pose) -> None:
+        self._goal = target
+
+    def advance(self, duration: float) -> None:
+        n = int(round(duration / self.cfg.dt))
+        self._step_physics(n)
+
+    def pose(self) -> Pose:
+        return self.kin.forward(self._q)
+
+    def wrench(self) -> Wrench:
+        w = self._contact_wrench()
+        return Wrench(w[:3].copy(), w[3:].copy())
+
+    def observe(self, images: bool = True) -> Observation:
+        pose = self.pose()
+        left = right = None
+        if images and self.renderer is not None:
+            left, right = self.render(pose)
+        return Observation(left, right, self.wrench(), pose, self.time)
+
+    # ---------------------------------------------------------------- motion helpers
+    def move_to(self, target: Pose, timeout: float = 5.0, tolerance: float = 2e-4,
+                angle_tolerance: float = 2e-3, stop=None) -> bool:
+        """Command `target` and advance until the TCP is within tolerance, `stop(self)` says
+        so (checked every control tick), or `timeout` seconds pass. Returns whether it reached."""
+        self.command(target)
+        period = self.cfg.control_period * self.cfg.dt
+        t_end = self.time + timeout
+        while self.time < t_end:
+            self._step_physics(self.cfg.control_period)
+            e = pose_error(target, self.pose())
+            if np.linalg.norm(e[:3]) < tolerance and np.linalg.norm(e[3:]) < angle_tolerance:
+                return True
+            if stop is not None and stop(self):
+                return False
+        del period
+        return False
+
+    # ---------------------------------------------------------------- ground truth
+    def plug_pose(self) -> Pose:
+        return body_pose(self.client, self.bodies.plug)
+
+    def insertion_error(self) -> float:
+        """How far (m) the pin tips are above their fully inserted height (socket frame z)."""
+        rel = self.inserted_plug.inverse() @ self.plug_pose()
+        return float(rel.position[2])
+
+    def lateral_error(self) -> float:
+        """Distance (m) of the plug axis from the hole axis in the socket plane."""
+        rel = self.inserted_plug.inverse() @ self.plug_pose()
+        return float(np.hypot(rel.position[0], rel.position[1]))
+
+    def lock_angle(self) -> float:
+        if self.bodies.lock is None:
+            raise ValueError(f"task {self.spec.name!r} has no lock")
+        return float(pb.getJointState(self.bodies.lock, 0, physicsClientId=self.client)[0])
+
+    def grip_drift(self) -> float:
+        """How far (m) the plug has moved in the fingers from where it was grasped."""
+        return float(np.linalg.norm((self.pose().inverse() @ self.plug_pose()).position - self._held.position))
+
+    # ---------------------------------------------------------------- rendering
+    def render(self, tcp: Pose | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Stereo pair at the current state (cameras ride on the TCP)."""
+        if self.renderer is None:
+            raise ValueError("this cell was created without cameras")
+        tcp = tcp or self.pose()
+        rc = self.renderer.client
+        plug = self.plug_pose()
+        set_body_pose(rc, self.render_bodies.plug, plug)
+        if self.bodies.lock is not None:
+            pb.resetJointState(self.render_bodies.lock, 0, self.lock_angle(), physicsClientId=rc)
+        for body, link in zip(self._render_fingers, FINGER_LINKS):
+            state = pb.getLinkState(self.arm, link, computeForwardKinematics=True, physicsClientId=self.client)
+            # link frame (indices 4:6); the finger box is centred on the link's inertial origin
+            pos, orn = state[0], state[1]
+            pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=rc)
+        return self.renderer.render(tcp)
+
+    # ---------------------------------------------------------------- physics loop
+    def _step_physics(self, n: int) -> None:
+        c = self.client
+        gains = self.cfg.gains
+        for _ in range(n):
+            if self._steps % self.cfg.control_period == 0:
+                self._control_tick()
+                self._check_stability()
+            states = pb.getJointStates(self.arm, ARM_JOINTS, physicsClientId=c)
+            self._q = np.array([s[0] for s in states])
+            self._dq = np.array([s[1] for s in states])
+            setpoint = self._setpoints.step(self.cfg.dt)
+            tau, _ = impedance_torques(self.kin, self._q, self._dq, setpoint, gains, self._setpoints.twist,
+                                       self._setpoints.acceleration)
+            pb.setJointMotorControlArray(self.arm, ARM_JOINTS, pb.TORQUE_CONTROL, forces=tau.tolist(),
+                                         physicsClientId=c)
+            pb.stepSimulation(physicsClientId=c)
+            self._steps += 1
+            if self._steps % self.cfg.ft_period == 0:
+                self._ft_raw = np.asarray(pb.getJointState(self.arm, FT_JOINT, physicsClientId=c)[2])
+        states = pb.getJointStates(self.arm, ARM_JOINTS, physicsClientId=c)
+        self._q = np.array([s[0] for s in states])
+        self._dq = np.array([s[1] for s in states])
+
+    def _control_tick(self) -> None:
+        """125 Hz: latch the commanded goal, let a slipping plug settle where it went."""
+        self._setpoints.goal = self._goal
+        if self.spec.grasp.slip:
+            self._follow_slip()
+
+    def _follow_slip(self) -> None:
+        """A plug pushed past the grasp force stays where it was pushed, like a real slip."""
+        rel = self.kin.forward(self._q).inverse() @ self.plug_pose()
+        drift = np.linalg.norm(rel.position - self._held.position)
+        if drift > self.cfg.slip_threshold:
+            self._attach_plug(rel)
+
+    def _check_stability(self) -> None:
+        if not (np.all(np.isfinite(self._q)) and np.all(np.isfinite(self._dq))):
+            raise SimulationUnstable(f"non-finite joint state at t={self.time:.3f} s")
+        if np.max(np.abs(self._dq)) > self.cfg.max_joint_speed:
+            raise SimulationUnstable(
+                f"joint speed {np.max(np.abs(self._dq)):.1f} rad/s exceeds {self.cfg.max_joint_speed} at t={self.time:.3f} s")
+        contacts = pb.getContactPoints(bodyA=self.bodies.plug, physicsClientId=self.client)
+        if contacts:
+            deepest = min(cp[8] for cp in contacts)
+            if deepest < -self.cfg.max_penetration:
+                raise SimulationUnstable(f"plug penetrates {-deepest * 1e3:.2f} mm at t={self.time:.3f} s")
+
+    # ---------------------------------------------------------------- F/T sensor
+    def _measured_wrench_vector(self) -> np.ndarray:
+        """External wrench on the tool from the raw joint reading, minus the payload's weight,
+        at the TCP in TCP axes (tool0 and TCP axes coincide)."""
+        tool0 = self.pose() @ Pose(-self._tcp_in_tool0, np.eye(3))
+        mass, com = self._payload
+        g_tool = tool0.rotation.T @ np.array([0.0, 0.0, -9.81 * mass])
+        # the joint reports the load the flange carries: payload weight plus contact reaction,
+        # with the sign of the force the parent applies to the child
+        raw_f, raw_m = -self._ft_raw[:3], -self._ft_raw[3:]
+        f_ext = raw_f - g_tool
+        m_ext_tool0 = raw_m - np.cross(com, g_tool)
+        # moment about the TCP instead of the flange
+        m_ext = m_ext_tool0 - np.cross(self._tcp_in_tool0, f_ext)
+        return np.concatenate([f_ext, m_ext])
+
+    def _contact_wrench(self) -> np.ndarray:
+        return self._measured_wrench_vector() - self._ft_offset
+
+    # ---------------------------------------------------------------- poses
+    def approach_pose(self, height: float = 0.03) -> Pose:
+        """L_final raised by `height` along world z."""
+        return Pose(self.final_pose.position + np.array([0.0, 0.0, height]), self.final_pose.rotation)
+
+    def close(self) -> None:
+        if self.renderer is not None:
+            self.renderer.close()
+        if self.client >= 0:
+            pb.disconnect(self.client)
+            self.client = -1
+
+    def __enter__(self) -> "SimCell":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

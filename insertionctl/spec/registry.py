@@ -1,0 +1,32 @@
+"""Finding task files by name or path: `usb`, `tasks/usb.yaml`, `/abs/path/my_task.yaml`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from insertionctl.spec.errors import Problem, SpecError
+
+# The shipped tasks live in `tasks/` at the repository root, next to the package directory.
+SHIPPED_DIR = Path(__file__).resolve().parents[2] / "tasks"
+
+
+def list_tasks() -> list[Path]:
+    """The shipped task files, sorted by name."""
+    return sorted(SHIPPED_DIR.glob("*.yaml"))
+
+
+def resolve_task(name_or_path: str | Path) -> Path:
+    """An existing file as given, else `tasks/NAME.yaml` in the current directory, else the
+    shipped `tasks/NAME.yaml`. Raises `SpecError` (one problem) when nothing matches."""
+    given = Path(name_or_path)
+    if given.is_file():
+        return given
+    text = str(name_or_path)
+    if given.suffix in (".yaml", ".yml") or "/" in text or "\\" in text:
+        raise SpecError([Problem(text, None, "", "file not found")])
+    for folder in (Path.cwd() / "tasks", SHIPPED_DIR):
+        candidate = folder / f"{text}.yaml"
+        if candidate.is_file():
+            return candidate
+    names = ", ".join(p.stem for p in list_tasks()) or "none"
+    raise SpecError([Problem(text, None, "", f"no task file or shipped task of that name (available: {names})")])

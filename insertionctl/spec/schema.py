@@ -1,0 +1,306 @@
+"""The YAML task document, as pydantic models: what a task file may contain, nothing resolved.
+
+Units are explicit at this boundary: every dimensioned field ends in `_mm`, `_deg`, `_n`,
+`_kg`, `_s`, `_nm` (N m) or `_nms` (N m s / rad). Optional fields left out (`None`) are derived by
+`insertionctl.spec.loader`, which also converts to SI and runs the cross-field checks. The
+models are strict (no silent str -> number coercion) and reject unknown keys, so a typo is an
+error, never an ignored setting.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, PlainValidator, WithJsonSchema
+
+NAMED_COLORS: dict[str, tuple[float, float, float, float]] = {
+    "black": (0.05, 0.05, 0.05, 1.0),
+    "white": (0.95, 0.95, 0.95, 1.0),
+    "grey": (0.5, 0.5, 0.5, 1.0),
+    "gray": (0.5, 0.5, 0.5, 1.0),
+    "dark_grey": (0.25, 0.25, 0.25, 1.0),
+    "light_grey": (0.75, 0.75, 0.75, 1.0),
+    "red": (0.8, 0.1, 0.1, 1.0),
+    "green": (0.1, 0.6, 0.2, 1.0),
+    "blue": (0.1, 0.3, 0.8, 1.0),
+    "yellow": (0.95, 0.8, 0.1, 1.0),
+    "orange": (0.95, 0.5, 0.1, 1.0),
+    "purple": (0.5, 0.2, 0.7, 1.0),
+    "cyan": (0.1, 0.7, 0.8, 1.0),
+    "magenta": (0.8, 0.2, 0.6, 1.0),
+    "brown": (0.45, 0.3, 0.15, 1.0),
+    "wood": (0.72, 0.55, 0.35, 1.0),
+    "brass": (0.78, 0.65, 0.3, 1.0),
+}
+
+
+def _color(value: Any) -> str | list[float]:
+    if isinstance(value, str):
+        if value not in NAMED_COLORS:
+            raise ValueError(f"unknown colour {value!r} (named colours: {', '.join(NAMED_COLORS)})")
+        return value
+    if (
+        isinstance(value, list)
+        and len(value) == 4
+        and all(isinstance(c, (int, float)) and not isinstance(c, bool) and 0.0 <= c <= 1.0 for c in value)
+    ):
+        return [float(c) for c in value]
+    raise ValueError(f"must be a colour name or [r, g, b, a] with each value in 0..1 (got {value!r})")
+
+
+# A plain validator keeps colour errors to one message instead of one per union branch.
+Color = Annotated[
+    Any,
+    PlainValidator(_color),
+    WithJsonSchema(
+        {
+            "anyOf": [
+                {"type": "string", "enum": list(NAMED_COLORS)},
+                {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "minItems": 4, "maxItems": 4},
+            ]
+        }
+    ),
+]
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+PositiveVec3 = Annotated[list[Positive], Field(min_length=3, max_length=3)]
+NonNegativeVec3 = Annotated[list[NonNegative], Field(min_length=3, max_length=3)]
+
+
+class _Doc(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+
+# --- cross-sections ------------------------------------------------------------------------
+
+
+class Rectangle(_Doc):
+    kind: Literal["rectangle"] = Field(description="Rectangle, width along x and height along y.")
+    width_mm: Positive = Field(description="Extent along the profile's x axis (mm).")
+    height_mm: Positive = Field(description="Extent along the profile's y axis (mm).")
+
+
+class RoundedRectangle(_Doc):
+    kind: Literal["rounded_rectangle"] = Field(description="Rectangle with rounded corners.")
+    width_mm: Positive = Field(description="Extent along the profile's x axis (mm).")
+    height_mm: Positive = Field(description="Extent along the profile's y axis (mm).")
+    corner_radius_mm: Positive = Field(description="Corner radius (mm), at most min(width, height) / 2.")
+
+
+class Stadium(_Doc):
+    kind: Literal["stadium"] = Field(description="Rectangle with fully rounded short sides (a slot).")
+    width_mm: Positive = Field(description="Extent along the profile's x axis (mm).")
+    height_mm: Positive = Field(description="Extent along the profile's y axis (mm).")
+
+
+class Circle(_Doc):
+    kind: Literal["circle"] = Field(description="Full disc.")
+    diameter_mm: Positive = Field(description="Diameter (mm).")
+
+
+class HalfCircle(_Doc):
+    kind: Literal["half_circle"] = Field(description="Half disc, flat side along x at the bottom (-y).")
+    diameter_mm: Positive = Field(description="Diameter of the full disc, i.e. the flat side's length (mm).")
+
+
+class Trapezoid(_Doc):
+    kind: Literal["trapezoid"] = Field(description="Isosceles trapezoid, the wide side at the bottom (-y).")
+    width_mm: Positive = Field(description="Bottom side length, along x (mm).")
+    top_width_mm: Positive = Field(description="Top side length, along x (mm).")
+    height_mm: Positive = Field(description="Distance between the two parallel sides, along y (mm).")
+
+
+class Polygon(_Doc):
+    kind: Literal["polygon"] = Field(description="Convex polygon.")
+    vertices_mm: list[Vec2] = Field(
+        min_length=3,
+        description="Vertices [x, y] (mm), convex, either winding (stored counter-clockwise), "
+        "centred on their bounding box.",
+    )
+
+
+Profile = Annotated[
+    Union[Rectangle, RoundedRectangle, Stadium, Circle, HalfCircle, Trapezoid, Polygon],
+    Field(discriminator="kind"),
+]
+
+# --- board and socket ----------------------------------------------------------------------
+
+
+class BoardDoc(_Doc):
+    position_mm: Vec3 = Field(description="Centre of the board's top face in the world frame, robot base at the origin (mm).")
+    yaw_deg: float = Field(0.0, description="Board rotation about world z (deg).")
+    size_mm: PositiveVec3 = Field(description="Board extent [x, y, thickness] (mm); thickness must exceed every hole depth.")
+    color: Color = Field("wood", description="Board colour: a name or [r, g, b, a] in 0..1.")
+    friction: NonNegative = Field(0.8, description="Board surface friction coefficient.")
+
+
+class HoleDoc(_Doc):
+    profile: Profile = Field(description="Cross-section of the hole.")
+    offset_mm: Vec2 = Field([0.0, 0.0], description="Hole centre in the socket frame (mm).")
+    yaw_deg: float = Field(0.0, description="Hole rotation about z in the socket frame (deg).")
+    depth_mm: Positive = Field(description="Hole depth below the board's top face (mm).")
+
+
+class LockDoc(_Doc):
+    radius_mm: Positive = Field(description="Radius of the lock cylinder turning about the socket's z axis (mm).")
+    lower_deg: float = Field(description="Lower joint limit (deg), <= 0: the key enters at 0.")
+    upper_deg: float = Field(description="Upper joint limit (deg), >= 0.")
+    friction_nm: NonNegative = Field(0.05, description="Coulomb joint friction torque (N m).")
+    damping_nms: NonNegative = Field(0.01, description="Viscous joint damping (N m s / rad).")
+    color: Color = Field("brass", description="Lock cylinder colour: a name or [r, g, b, a] in 0..1.")
+
+
+class SocketDoc(_Doc):
+    position_mm: Vec2 = Field([0.0, 0.0], description="Socket-frame origin on the board's top face, in the board frame (mm).")
+    yaw_deg: float = Field(0.0, description="Socket rotation about z in the board frame (deg).")
+    color: Color = Field("dark_grey", description="Socket (hole walls) colour: a name or [r, g, b, a] in 0..1.")
+    insertion_depth_mm: Positive | None = Field(
+        None, description="How deep the pin tips sit when inserted (mm); default: the shallowest hole's depth."
+    )
+    holes: list[HoleDoc] = Field(min_length=1, description="The socket's holes; the plug gets one pin per hole.")
+    lock: LockDoc | None = Field(None, description="Optional articulated lock; needs exactly one hole (the keyway).")
+
+
+# --- plug and grasp ------------------------------------------------------------------------
+
+
+class PinDoc(_Doc):
+    profile: Profile = Field(
+        description="Real cross-section of the pin; same kind as its hole and at least 2 * clearance smaller."
+    )
+
+
+class PlugDoc(_Doc):
+    clearance_mm: Positive = Field(
+        description="Gap per side between each pin and its hole wall (mm); pins are derived by insetting "
+        "each hole's profile by it."
+    )
+    pin_length_mm: Positive | None = Field(None, description="Pin length (mm); default: deepest hole + 5 mm.")
+    body_size_mm: PositiveVec3 | None = Field(
+        None, description="Plug body box above the pins [x, y, z] (mm); default: pins' bounding box + 4 mm per side, 15 mm high."
+    )
+    color: Color = Field("orange", description="Plug colour: a name or [r, g, b, a] in 0..1.")
+    mass_kg: Positive = Field(0.02, description="Plug mass (kg).")
+    friction: NonNegative = Field(0.5, description="Plug surface friction coefficient.")
+    pins: list[PinDoc] | None = Field(
+        None, description="Explicit pins, one per hole in the same order, instead of deriving them from holes and clearance."
+    )
+
+
+class NoiseDoc(_Doc):
+    position_mm: NonNegativeVec3 = Field([0.2, 0.2, 0.0], description="Per-trial uniform half-widths on the grasp offset [x, y, z] (mm).")
+    angle_deg: NonNegativeVec3 = Field([0.0, 0.0, 1.0], description="Per-trial uniform half-widths on the grasp angle [roll, pitch, yaw] (deg).")
+
+
+class SlipDoc(_Doc):
+    enabled: bool = Field(True, description="Whether the plug may slip in the fingers.")
+    max_force_n: Positive = Field(40.0, description="Holding force above which the plug slips (N).")
+
+
+class GraspDoc(_Doc):
+    height_mm: Positive | None = Field(
+        None, description="TCP height above the pin tips (mm); default: the middle of the plug body."
+    )
+    offset_mm: Vec2 = Field([0.0, 0.0], description="TCP offset from the plug axis in the plug frame (mm).")
+    angle_deg: Vec3 = Field([0.0, 0.0, 0.0], description="Nominal plug rotation in the fingers [roll, pitch, yaw] (deg).")
+    noise: NoiseDoc = Field(default_factory=NoiseDoc, description="Per-trial grasp variation.")
+    slip: SlipDoc = Field(default_factory=SlipDoc, description="Slip of the plug in the fingers.")
+
+
+class FinalPoseDoc(_Doc):
+    position_mm: Vec3 = Field(description="TCP position with the plug inserted, world frame (mm).")
+    rpy_deg: Vec3 = Field([180.0, 0.0, 0.0], description="TCP orientation [roll, pitch, yaw] (deg); default: tool pointing down.")
+
+
+# --- sequence and algorithm parameters -----------------------------------------------------
+
+
+class InsertStep(_Doc):
+    kind: Literal["insert"] = Field(description="Insert the plug down to the insertion depth.")
+
+
+class RotateStep(_Doc):
+    kind: Literal["rotate"] = Field(description="Turn the inserted plug (and the lock) about an axis.")
+    axis: Literal["x", "y", "z"] = Field("z", description="Rotation axis in the plug frame; a lock turns about z.")
+    angle_deg: float = Field(description="Signed angle relative to the previous step (deg).")
+    tolerance_deg: Positive = Field(5.0, description="Allowed lock-angle error for success (deg).")
+
+
+Step = Annotated[Union[InsertStep, RotateStep], Field(discriminator="kind")]
+
+
+class CollectionDoc(_Doc):
+    r0_mm: Positive = Field(10.0, description="Algorithm 1 r_0: position std of the random targets (mm).")
+    theta0_deg: NonNegative = Field(10.0, description="Algorithm 1 theta_0: angle std of the random targets (deg).")
+    z_max_mm: Positive = Field(50.0, description="Algorithm 1 z_max: maximum height of T_high above z_0 (mm).")
+    iterations: int = Field(150, gt=0, description="Algorithm 1 N_tau: number of backward-learning iterations.")
+    t_max_s: Positive = Field(1.0, description="Algorithm 1 t_max: reaching time per target (s).")
+    points_per_move: int = Field(10, gt=0, description="Algorithm 1 P_rc: records per t_max.")
+    unlabeled: int = Field(150, ge=0, description="Unlabeled samples around the hole.")
+
+
+class ExecutionDoc(_Doc):
+    policy: Literal["delta", "relation"] = Field("delta", description="Residual policy network used by Algorithm 2.")
+    transition_radius_mm: Positive = Field(20.0, description="Algorithm 2 R: transition radius (mm).")
+    lowering_rate: Positive = Field(10.0, description="Algorithm 2 Delta_Z: each step lowers by R / Delta_Z.")
+    z_final_mm: Positive = Field(0.5, description="Algorithm 2 z_final: finish when z - z_0 is below this (mm).")
+
+
+class EvaluationDoc(_Doc):
+    trials: int = Field(200, gt=0, description="Number of test trials.")
+    b_xy_mm: NonNegative = Field(5.0, description="B_xy: start-point half-width in x and y (mm).")
+    b_theta_deg: NonNegative = Field(5.0, description="B_theta: start-angle half-width about z (deg).")
+    b_z_mm: NonNegative = Field(10.0, description="B_z: start-height half-width (mm).")
+    success_tolerance_mm: Positive = Field(1.0, description="Success when z - z_0 is below this (mm).")
+    timeout_s: Positive = Field(10.0, description="A trial fails after this long (s).")
+
+
+# --- the document --------------------------------------------------------------------------
+
+
+class TaskDocument(_Doc):
+    """One task file."""
+
+    model_config = ConfigDict(title="insertionctl task", extra="forbid", strict=True)
+
+    name: str = Field(pattern=r"^[a-z][a-z0-9_]*$", description="Task name, a slug equal to the file name without .yaml.")
+    description: str = Field(description="What the task is, in prose (first sentence is its summary).")
+    randomization: str = Field(description="What varies between trials, in prose.")
+    success: str = Field(description="When a trial counts as a success, in prose.")
+    tags: list[str] = Field([], description="Free-form labels.")
+    board: BoardDoc = Field(description="The board the socket is cut into.")
+    socket: SocketDoc = Field(description="The socket: holes, optional lock.")
+    plug: PlugDoc = Field(description="The plug held by the robot.")
+    grasp: GraspDoc = Field(default_factory=GraspDoc, description="How the fingers hold the plug.")
+    final_pose: FinalPoseDoc | None = Field(
+        None, description="Override of L_final, the TCP pose with the plug inserted; default: derived from the socket and grasp."
+    )
+    steps: list[Step] = Field([InsertStep(kind="insert")], min_length=1, description="Step sequence; the first is an insert.")
+    collection: CollectionDoc = Field(default_factory=CollectionDoc, description="Data collection (Algorithm 1) parameters.")
+    execution: ExecutionDoc = Field(default_factory=ExecutionDoc, description="Residual policy (Algorithm 2) parameters.")
+    evaluation: EvaluationDoc = Field(default_factory=EvaluationDoc, description="Test procedure parameters.")
+
+
+# Tag values of the discriminated unions; pydantic puts them in error locations, a user never
+# writes them as keys, so the loader drops them from reported paths.
+UNION_TAGS = frozenset(
+    ["rectangle", "rounded_rectangle", "stadium", "circle", "half_circle", "trapezoid", "polygon", "insert", "rotate"]
+)
+
+
+def field_names() -> set[str]:
+    """Every key any model accepts, for 'did you mean' hints on unknown keys."""
+    names: set[str] = set()
+    for model in _Doc.__subclasses__():
+        names.update(model.model_fields)
+    return names
+
+
+def json_schema() -> dict:
+    """JSON schema of a task file, for editors."""
+    schema = TaskDocument.model_json_schema()
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema}

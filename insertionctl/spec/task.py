@@ -1,0 +1,202 @@
+"""The resolved task specification: frozen dataclasses in SI units.
+
+This is what every layer below `spec/` consumes. It is produced from a YAML file by
+`insertionctl.spec.loader.load_task`, which converts the YAML's `_mm` / `_deg` fields to metres
+and radians and fills every derived value (plug profiles from holes and clearance, grasp height,
+final pose), so consumers never see optional or unit-suffixed fields.
+
+Frames (all right-handed, z up unless stated):
+- world: robot base on the table top, x away from the robot, z up.
+- board: origin at the centre of the board's top face, axes rotated by `Board.yaw` about z.
+- socket: origin on the board's top face at `Socket.position`, rotated by `Socket.yaw`.
+  Hole offsets are given in this frame; the plug's pins use the same offsets.
+- plug: origin at the pin tips at the socket-frame origin (x, y), z up along the pins towards
+  the plug body. Inserted, the plug frame equals the socket frame shifted down by
+  `Socket.insertion_depth`.
+- tcp: the point between the fingertips, z along the tool axis (pointing down when inserting).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+ProfileKind = Literal[
+    "rectangle", "rounded_rectangle", "stadium", "circle", "half_circle", "trapezoid", "polygon"
+]
+RGBA = tuple[float, float, float, float]
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A convex cross-section centred on its bounding box, in its own 2-D frame (metres).
+
+    - rectangle: `width` along x, `height` along y.
+    - rounded_rectangle: as rectangle, corners rounded with `corner_radius`.
+    - stadium: rounded_rectangle with `corner_radius = min(width, height) / 2`.
+    - circle: `width == height ==` diameter.
+    - half_circle: a half disc of diameter `width`, flat side along x at y = -height/2,
+      `height = width / 2`.
+    - trapezoid: `width` is the bottom (y = -height/2) side, `top_width` the top side.
+    - polygon: `vertices`, convex, counter-clockwise; width/height are its bounding box.
+    """
+
+    kind: ProfileKind
+    width: float
+    height: float
+    corner_radius: float = 0.0
+    top_width: float = 0.0
+    vertices: tuple[Vec2, ...] = ()
+
+
+@dataclass(frozen=True)
+class Hole:
+    """One hole of a socket."""
+
+    profile: Profile  # the hole's cross-section
+    offset: Vec2  # hole centre in the socket frame (m)
+    yaw: float  # hole rotation about z in the socket frame (rad)
+    depth: float  # hole depth below the board's top face (m)
+
+
+@dataclass(frozen=True)
+class Lock:
+    """An articulated lock: a cylinder turning about the socket's z axis, keyway = the socket hole."""
+
+    radius: float  # cylinder radius (m)
+    lower: float  # joint lower limit (rad)
+    upper: float  # joint upper limit (rad)
+    friction: float  # Coulomb joint friction torque (N m)
+    damping: float  # viscous joint damping (N m s / rad)
+    color: RGBA
+
+
+@dataclass(frozen=True)
+class Socket:
+    position: Vec2  # socket-frame origin on the board's top face, in the board frame (m)
+    yaw: float  # socket-frame rotation about z in the board frame (rad)
+    holes: tuple[Hole, ...]
+    insertion_depth: float  # how deep the pin tips sit when inserted (m), <= every hole depth
+    color: RGBA
+    lock: Lock | None = None
+
+
+@dataclass(frozen=True)
+class Board:
+    position: Vec3  # centre of the board's top face in the world frame (m)
+    yaw: float  # rotation about world z (rad)
+    size: Vec3  # x, y extent and thickness (m)
+    color: RGBA
+    friction: float
+
+
+@dataclass(frozen=True)
+class Pin:
+    """One pin of the plug. Its real cross-section is `profile` inset by `inset` on every side.
+
+    Derived pins (the usual case) carry the matching hole's profile unchanged and
+    `inset == Plug.clearance`, so the geometry layer builds the exact inward offset for every
+    kind. Pins given explicitly in the task file carry their own profile and `inset == 0`.
+    """
+
+    profile: Profile
+    offset: Vec2  # in the plug frame (m), equal to the matching hole's offset
+    yaw: float  # (rad)
+    length: float  # (m)
+    inset: float = 0.0  # (m)
+
+
+@dataclass(frozen=True)
+class Plug:
+    pins: tuple[Pin, ...]
+    clearance: float  # gap per side between every pin and its hole wall (m)
+    body_size: Vec3  # box above the pins: x, y, z (m)
+    color: RGBA
+    mass: float  # (kg)
+    friction: float
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """Where the fingers hold the plug, and how that varies between trials."""
+
+    height: float  # TCP above the pin tips along the plug axis (m)
+    offset: Vec2  # TCP offset from the plug axis in the plug frame (m)
+    angle: Vec3  # nominal plug rotation in the fingers, roll/pitch/yaw about plug x, y, z (rad)
+    noise_position: Vec3  # per-trial uniform noise half-width on the offset (m)
+    noise_angle: Vec3  # per-trial uniform noise half-width on the angle (rad)
+    slip: bool  # whether the plug may slip in the fingers
+    slip_force: float  # grasp holding force above which it slips (N)
+    finger_gap: float  # distance between the finger pads (m), derived from the plug body
+
+
+@dataclass(frozen=True)
+class FinalPose:
+    """L_final: the TCP pose with the plug inserted (world frame)."""
+
+    position: Vec3  # (m)
+    quaternion: tuple[float, float, float, float]  # orientation of the TCP, (x, y, z, w)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of a multi-step sequence."""
+
+    kind: Literal["insert", "rotate"]
+    axis: Literal["x", "y", "z"] = "z"  # rotate: axis of the key / plug frame
+    angle: float = 0.0  # rotate: signed angle relative to the previous step (rad)
+    tolerance: float = 0.0  # rotate: allowed ground-truth joint-angle error (rad)
+
+
+@dataclass(frozen=True)
+class Collection:
+    """Algorithm 1 parameters (General Backward Learning)."""
+
+    r0: float = 0.010  # position std of the random targets (m)
+    theta0: float = 0.17453292519943295  # angle std of the random targets (rad), 10 deg
+    z_max: float = 0.050  # maximum height above z0 of T_high (m)
+    iterations: int = 150  # N_tau
+    t_max: float = 1.0  # reaching time budget per target (s)
+    points_per_move: int = 10  # P_rc: records per t_max
+    unlabeled: int = 150  # unlabeled samples around the hole
+
+
+@dataclass(frozen=True)
+class Execution:
+    """Algorithm 2 parameters (residual policy)."""
+
+    policy: Literal["delta", "relation"] = "delta"
+    transition_radius: float = 0.020  # R (m)
+    lowering_rate: float = 10.0  # Delta_Z: delta_z = R / Delta_Z per step
+    z_final: float = 0.0005  # finish when z - z0 below this (m)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    trials: int = 200
+    b_xy: float = 0.005  # localization error half-width in x and y (m)
+    b_theta: float = 0.08726646259971647  # half-width about z (rad), 5 deg
+    b_z: float = 0.010  # half-width of the start height error (m)
+    success_tolerance: float = 0.001  # success when z - z0 < this (m)
+    timeout: float = 10.0  # (s)
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    name: str
+    description: str
+    randomization: str
+    success: str
+    tags: tuple[str, ...]
+    board: Board
+    socket: Socket
+    plug: Plug
+    grasp: Grasp
+    final_pose: FinalPose
+    steps: tuple[Step, ...]
+    collection: Collection = field(default_factory=Collection)
+    execution: Execution = field(default_factory=Execution)
+    evaluation: Evaluation = field(default_factory=Evaluation)
+    source: str = ""  # file the spec was loaded from

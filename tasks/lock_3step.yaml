@@ -1,0 +1,42 @@
+# Key and lock, three steps: insert the key, turn the cylinder +90 deg, turn it back.
+name: lock_3step
+description: >
+  Insert a flat key into the keyway of a lock cylinder, turn it +90 deg, then turn it back.
+  The keyway is an 8 x 2.5 mm slot, 12 mm deep, in a 9 mm radius cylinder; 0.4 mm clearance.
+randomization: >
+  Each trial starts from a target sampled uniformly within +-5 mm in x and y, +-5 deg about z
+  and 0..10 mm in height around the keyway; the grasp varies by +-0.2 mm and +-1 deg about z and
+  the key may slip in the fingers. The cylinder starts at 0 deg.
+success: >
+  The key is inserted to within 1 mm of full depth, then each turn brings the cylinder's
+  joint angle within 5 deg of its target (+90 deg, then 0 deg), all within 10 s per step.
+tags: [lock, multi_step, articulated]
+
+board:
+  position_mm: [450, 0, 25]
+  size_mm: [160, 160, 25]
+  color: wood
+
+socket:
+  color: dark_grey
+  holes:
+    - profile: {kind: rectangle, width_mm: 8, height_mm: 2.5}
+      depth_mm: 12
+  lock:
+    radius_mm: 9
+    lower_deg: -5
+    upper_deg: 95
+    friction_nm: 0.05
+    damping_nms: 0.01
+    color: brass
+
+plug:
+  clearance_mm: 0.4
+  body_size_mm: [22, 3, 24]   # the flat key head the fingers pinch
+  color: purple
+  mass_kg: 0.01
+
+steps:
+  - kind: insert
+  - {kind: rotate, axis: z, angle_deg: 90, tolerance_deg: 5}
+  - {kind: rotate, axis: z, angle_deg: -90, tolerance_deg: 5}

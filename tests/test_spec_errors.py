@@ -1,0 +1,263 @@
+"""Broken task files: every problem is one `file:line: path: message` line, all collected."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import BASE, line_of
+
+from insertionctl.spec import SpecError, load_task
+
+HOLE = "    - profile: {kind: rectangle, width_mm: 10, height_mm: 6}\n      depth_mm: 12\n"
+LOCK = "  lock: {radius_mm: 9, lower_deg: -5, upper_deg: 95}\n"
+
+
+def problems_of(path):
+    with pytest.raises(SpecError) as info:
+        load_task(path)
+    return info.value.problems
+
+
+def only_problem(path):
+    problems = problems_of(path)
+    assert len(problems) == 1, [str(p) for p in problems]
+    return problems[0]
+
+
+def test_unknown_key_has_file_line_path_and_hint(write_task):
+    text = BASE.replace("clearance_mm: 0.5", "clearance_mm: 0.5\n  clearence_mm: 0.5")
+    problem = only_problem(write_task(text))
+    assert str(problem) == f"t.yaml:{line_of(text, 'clearence_mm')}: plug.clearence_mm: unknown key (did you mean 'clearance_mm'?)"
+
+
+def test_negative_size_message(write_task):
+    text = BASE.replace("width_mm: 10", "width_mm: -3")
+    assert str(only_problem(write_task(text))) == "t.yaml:10: socket.holes[0].profile.width_mm: must be > 0 (got -3)"
+
+
+def test_missing_required_field_points_at_its_section(write_task):
+    text = BASE.replace("  clearance_mm: 0.5\n", "  mass_kg: 0.1\n")
+    problem = only_problem(write_task(text))
+    assert (problem.line, problem.path, problem.message) == (line_of(text, "plug:"), "plug.clearance_mm", "required field missing")
+
+
+def test_string_is_not_a_number(write_task):
+    problem = only_problem(write_task(BASE.replace("depth_mm: 12", 'depth_mm: "12"')))
+    assert (problem.path, problem.message) == ("socket.holes[0].depth_mm", "must be a number (got '12')")
+
+
+def test_vector_length(write_task):
+    problem = only_problem(write_task(BASE.replace("[450, 0, 25]", "[450, 0]")))
+    assert (problem.line, problem.path, problem.message) == (6, "board.position_mm", "must have exactly 3 items (got 2)")
+
+
+def test_bad_profile_kind(write_task):
+    problem = only_problem(write_task(BASE.replace("kind: rectangle", "kind: hexagon")))
+    assert problem.path == "socket.holes[0].profile.kind"
+    assert "'hexagon'" in problem.message and "'rectangle'" in problem.message
+
+
+def test_unknown_colour(write_task):
+    problem = only_problem(write_task(BASE.replace("  size_mm: [100, 100, 25]", "  size_mm: [100, 100, 25]\n  color: gery")))
+    assert (problem.line, problem.path) == (8, "board.color")
+    assert "unknown colour 'gery'" in problem.message
+
+
+# (case, replacement of BASE text, snippet on the expected line, expected path, message fragment)
+CROSS_FIELD = [
+    ("clearance zero", ("clearance_mm: 0.5", "clearance_mm: 0"), "clearance_mm", "plug.clearance_mm", "must be > 0 (got 0)"),
+    ("clearance eats pin", ("clearance_mm: 0.5", "clearance_mm: 3"), "clearance_mm", "plug.clearance_mm", "leaves no pin for socket.holes[0] (rectangle): must be < 3"),
+    (
+        "explicit pin too big",
+        ("clearance_mm: 0.5", "clearance_mm: 0.5\n  pins:\n    - profile: {kind: rectangle, width_mm: 9.5, height_mm: 5}"),
+        "width_mm: 9.5",
+        "plug.pins[0].profile.width_mm",
+        "does not fit socket.holes[0] with 0.5 mm clearance: must be <= 9 (got 9.5)",
+    ),
+    (
+        "explicit pin kind",
+        ("clearance_mm: 0.5", "clearance_mm: 0.5\n  pins:\n    - profile: {kind: circle, diameter_mm: 4}"),
+        "diameter_mm: 4",
+        "plug.pins[0].profile.kind",
+        "must match socket.holes[0]'s kind 'rectangle'",
+    ),
+    (
+        "explicit pin count",
+        ("clearance_mm: 0.5", "clearance_mm: 0.5\n  pins: []"),
+        "pins: []",
+        "plug.pins",
+        "needs one pin per hole: 1 (got 0)",
+    ),
+    ("hole off board", ("      depth_mm: 12", "      offset_mm: [44, 0]\n      depth_mm: 12"), "kind: rectangle", "socket.holes[0]", "not inside the board with a 3 mm margin"),
+    (
+        "holes overlap",
+        (HOLE, HOLE + "    - profile: {kind: circle, diameter_mm: 6}\n      offset_mm: [7, 0]\n      depth_mm: 12\n"),
+        "kind: circle",
+        "socket.holes[1]",
+        "overlaps socket.holes[0]",
+    ),
+    ("hole through board", ("depth_mm: 12", "depth_mm: 25"), "depth_mm", "socket.holes[0].depth_mm", "must be < the board thickness 25 mm (got 25)"),
+    (
+        "insertion deeper than hole",
+        ("  holes:", "  insertion_depth_mm: 13\n  holes:"),
+        "insertion_depth_mm",
+        "socket.insertion_depth_mm",
+        "must be <= every hole depth; socket.holes[0] is 12 mm deep (got 13)",
+    ),
+    (
+        "pins shorter than insertion",
+        ("clearance_mm: 0.5", "clearance_mm: 0.5\n  pin_length_mm: 8"),
+        "pin_length_mm",
+        "plug.pin_length_mm",
+        "must be >= the insertion depth 12 mm (got 8)",
+    ),
+    ("rotate without lock", (None, "steps: [{kind: insert}, {kind: rotate, angle_deg: 90}]\n"), "steps:", "steps[1]", "a rotate step needs a socket.lock"),
+    (
+        "rotate past lock limit",
+        ("  holes:", LOCK + "  holes:", None, "steps:\n  - kind: insert\n  - {kind: rotate, angle_deg: 120}\n"),
+        "angle_deg: 120",
+        "steps[1].angle_deg",
+        "turns the lock to 120 deg, outside its limits [-5, 95]",
+    ),
+    ("first step not insert", ("  holes:", LOCK + "  holes:", None, "steps:\n  - {kind: rotate, angle_deg: 10}\n"), "- {kind: rotate", "steps[0].kind", "the first step must be an insert"),
+    (
+        "lock with two holes",
+        ("  holes:", LOCK + "  holes:", HOLE, HOLE + "    - profile: {kind: circle, diameter_mm: 4}\n      offset_mm: [20, 0]\n      depth_mm: 12\n"),
+        "lock:",
+        "socket.lock",
+        "a lock needs exactly one hole, its keyway (got 2)",
+    ),
+    (
+        "keyway outside lock",
+        ("  holes:", "  lock: {radius_mm: 5, lower_deg: 0, upper_deg: 90}\n  holes:"),
+        "kind: rectangle",
+        "socket.holes[0]",
+        "must fit inside the lock cylinder (radius 5 mm; hole reaches 5.831 mm)",
+    ),
+    (
+        "non-convex polygon",
+        ("{kind: rectangle, width_mm: 10, height_mm: 6}", "{kind: polygon, vertices_mm: [[-3, -3], [3, -3], [0, 0], [3, 3], [-3, 3]]}"),
+        "polygon",
+        "socket.holes[0].profile.vertices_mm",
+        "must be a strictly convex polygon",
+    ),
+    (
+        "off-centre polygon",
+        ("{kind: rectangle, width_mm: 10, height_mm: 6}", "{kind: polygon, vertices_mm: [[0, 0], [6, 0], [6, 6], [0, 6]]}"),
+        "polygon",
+        "socket.holes[0].profile.vertices_mm",
+        "must be centred on their bounding box (its centre is at [3, 3])",
+    ),
+    (
+        "trapezoid top width",
+        ("{kind: rectangle, width_mm: 10, height_mm: 6}", "{kind: trapezoid, width_mm: 10, top_width_mm: 0, height_mm: 6}"),
+        "trapezoid",
+        "socket.holes[0].profile.top_width_mm",
+        "must be > 0 (got 0)",
+    ),
+    (
+        "corner radius too big",
+        ("{kind: rectangle, width_mm: 10, height_mm: 6}", "{kind: rounded_rectangle, width_mm: 10, height_mm: 6, corner_radius_mm: 4}"),
+        "rounded_rectangle",
+        "socket.holes[0].profile.corner_radius_mm",
+        "must be <= min(width, height) / 2 = 3 (got 4)",
+    ),
+    (
+        "half-circle pin needs 4c",
+        (
+            "{kind: rectangle, width_mm: 10, height_mm: 6}\n      depth_mm: 12",
+            "{kind: half_circle, diameter_mm: 10}\n      depth_mm: 12",
+            "clearance_mm: 0.5",
+            "clearance_mm: 0.5\n  pins:\n    - profile: {kind: half_circle, diameter_mm: 9}",
+        ),
+        "diameter_mm: 9",
+        "plug.pins[0].profile.diameter_mm",
+        "must be <= 8 (got 9)",
+    ),
+    (
+        "lock limits exclude 0",
+        ("  holes:", "  lock: {radius_mm: 9, lower_deg: 10, upper_deg: 95}\n  holes:"),
+        "lock:",
+        "socket.lock.lower_deg",
+        "limits must satisfy lower <= 0 <= upper",
+    ),
+    (
+        "body smaller than pins",
+        ("clearance_mm: 0.5", "clearance_mm: 0.5\n  body_size_mm: [8, 20, 10]"),
+        "body_size_mm",
+        "plug.body_size_mm",
+        "must cover the pins: x >= 9, y >= 5 (got 8, 20)",
+    ),
+    ("grasp beside the body", (None, "grasp: {offset_mm: [0, 7]}\n"), "grasp:", "grasp.offset_mm", "|y| <= 6.5 (got 0, 7)"),
+    ("grasp off the body", (None, "grasp: {height_mm: 50}\n"), "grasp:", "grasp.height_mm", "must be on the plug body, between 17 and 32 (got 50)"),
+    ("name is not the stem", ("name: t", "name: other"), "name:", "name", "must equal the file name 't' (got 'other')"),
+    ("duplicate key", ("depth_mm: 12", "depth_mm: 12\n      depth_mm: 11"), "depth_mm: 11", "socket.holes[0].depth_mm", "duplicate key (first at line 11)"),
+]
+
+
+def _apply(edits) -> str:
+    text = BASE
+    for old, new in zip(edits[::2], edits[1::2]):
+        if old is None:
+            text += new
+        else:
+            assert old in text, old
+            text = text.replace(old, new)
+    return text
+
+
+@pytest.mark.parametrize(("edits", "where", "path", "message"), [c[1:] for c in CROSS_FIELD], ids=[c[0] for c in CROSS_FIELD])
+def test_each_check_has_its_own_message_and_line(write_task, edits, where, path, message):
+    text = _apply(edits)
+    problem = only_problem(write_task(text))
+    assert problem.path == path
+    assert message in problem.message
+    assert problem.line == line_of(text, where)
+    assert str(problem).startswith(f"t.yaml:{problem.line}: {path}: ")
+
+
+def test_all_problems_collected_across_sections(write_task):
+    text = BASE.replace("width_mm: 10", "width_mm: -3").replace("name: t", "name: other")
+    text = text.replace("clearance_mm: 0.5", "clearance_mm: 0.5\n  pin_length_mm: 1")
+    text += "grasp: {height_mm: 99}\nsteps: [{kind: insert}, {kind: rotate, angle_deg: 5}]\n"
+    problems = problems_of(write_task(text))
+    # Schema errors and the checks not needing the broken socket are reported; checks that
+    # need the socket (pin length, grasp height, lock for the rotate step) wait until it is fixed.
+    assert [p.path for p in problems] == ["name", "socket.holes[0].profile.width_mm"]
+    problems = problems_of(write_task(text.replace("width_mm: -3", "width_mm: 10")))
+    assert [p.path for p in problems] == ["name", "plug.pin_length_mm", "grasp.height_mm", "steps[1]"]
+
+
+def test_independent_cross_field_problems_all_reported(write_task):
+    text = BASE.replace("depth_mm: 12", "depth_mm: 30").replace("name: t", "name: x")
+    text += "steps: [{kind: insert}, {kind: rotate, angle_deg: 5}]\n"
+    problems = problems_of(write_task(text))
+    assert [p.path for p in problems] == ["name", "socket.holes[0].depth_mm", "steps[1]"]
+    assert [p.line for p in problems] == sorted(p.line for p in problems)
+
+
+def test_yaml_syntax_error_is_one_line(write_task):
+    text = BASE.replace("  clearance_mm: 0.5", "  clearance_mm: [0.5\n  mass_kg: 1")
+    problem = only_problem(write_task(text))
+    assert problem.line is not None and problem.path == ""
+    assert str(problem).startswith(f"t.yaml:{problem.line}: YAML syntax error: ")
+    assert "\n" not in str(problem)
+
+
+def test_missing_file_is_one_line(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    problem = only_problem(tmp_path / "gone.yaml")
+    assert str(problem) == "gone.yaml: file not found"
+
+
+@pytest.mark.parametrize(("text", "got"), [("", "an empty file"), ("- 1\n- 2\n", "list")])
+def test_not_a_mapping(write_task, text, got):
+    problem = only_problem(write_task(text))
+    assert str(problem) == f"t.yaml:1: a task file must be a YAML mapping (got {got})"
+
+
+def test_spec_error_str_is_all_lines(write_task):
+    text = BASE.replace("width_mm: 10", "width_mm: -3").replace("name: t", "name: x")
+    with pytest.raises(SpecError) as info:
+        load_task(write_task(text))
+    assert str(info.value).splitlines() == [str(p) for p in info.value.problems]
+    assert len(info.value.problems) == 2

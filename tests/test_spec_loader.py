@@ -1,0 +1,154 @@
+"""Loading valid task files: SI conversion, derived values, registry resolution."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import BASE
+
+from insertionctl.pose import rotation_from_quaternion
+from insertionctl.spec import SpecError, list_tasks, load_task, load_task_document, resolve_task
+from insertionctl.spec.schema import TaskDocument
+from insertionctl.spec.task import Collection, Evaluation, Execution
+
+SHIPPED = ["ac_2pin", "half_circle", "lock_3step", "round_peg", "square_peg", "usb"]
+
+
+def test_six_shipped_tasks():
+    assert [p.stem for p in list_tasks()] == SHIPPED
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_task_loads_in_si(name):
+    spec = load_task(resolve_task(name))
+    assert spec.name == name
+    assert 0.0003 - 1e-12 <= spec.plug.clearance <= 0.001 + 1e-12
+    top = spec.board.position[2]
+    assert top == pytest.approx(0.025)
+    assert spec.board.size[2] > max(h.depth for h in spec.socket.holes)
+    # Nominal grasp (no offset, no tilt): the TCP sits straight above the inserted pin tips.
+    z = spec.final_pose.position[2]
+    assert abs(z - (top - spec.socket.insertion_depth + spec.grasp.height)) < 1e-9
+    # Tool pointing down.
+    assert rotation_from_quaternion(spec.final_pose.quaternion)[:, 2] == pytest.approx([0, 0, -1])
+    for pin, hole in zip(spec.plug.pins, spec.socket.holes, strict=True):
+        assert pin.profile == hole.profile
+        assert pin.inset == spec.plug.clearance
+        assert pin.offset == hole.offset
+    assert spec.grasp.finger_gap == spec.plug.body_size[1]
+    for text in (spec.description, spec.randomization, spec.success):
+        assert len(text) > 20
+
+
+def test_usb_values():
+    spec = load_task(resolve_task("usb"))
+    assert spec.plug.clearance == 0.0003
+    (hole,) = spec.socket.holes
+    assert (hole.profile.kind, hole.profile.width, hole.profile.height) == ("rectangle", 0.0125, 0.0046)
+    assert hole.depth == pytest.approx(0.012)
+    assert spec.socket.insertion_depth == pytest.approx(0.012)
+    assert spec.plug.pins[0].length == pytest.approx(0.017)  # deepest hole + 5 mm
+    assert spec.grasp.height == pytest.approx(0.017 + 0.025 / 2)
+    assert spec.grasp.noise_angle == pytest.approx((0, 0, math.radians(1)))
+    assert spec.grasp.slip and spec.grasp.slip_force == 40.0
+    assert spec.final_pose.position[:2] == pytest.approx((0.45, 0.0))
+    assert spec.source == "tasks/usb.yaml" or spec.source.endswith("usb.yaml")
+
+
+def test_profile_kinds_in_si():
+    by_name = {p.stem: load_task(p) for p in list_tasks()}
+    circle = by_name["round_peg"].socket.holes[0].profile
+    assert (circle.width, circle.height) == pytest.approx((0.013, 0.013))
+    half = by_name["half_circle"].socket.holes[0].profile
+    assert (half.width, half.height) == pytest.approx((0.016, 0.008))
+    stadium = by_name["ac_2pin"].socket.holes[0].profile
+    assert stadium.corner_radius == pytest.approx(0.0012)
+    assert [h.offset[0] for h in by_name["ac_2pin"].socket.holes] == pytest.approx([-0.00635, 0.00635])
+    rounded = by_name["square_peg"].socket.holes[0].profile
+    assert rounded.corner_radius == pytest.approx(0.001)
+
+
+def test_lock_task():
+    spec = load_task(resolve_task("lock_3step"))
+    lock = spec.socket.lock
+    assert lock is not None
+    assert (lock.radius, lock.friction) == pytest.approx((0.009, 0.05))
+    assert (lock.lower, lock.upper) == pytest.approx((math.radians(-5), math.radians(95)))
+    assert [s.kind for s in spec.steps] == ["insert", "rotate", "rotate"]
+    assert [s.angle for s in spec.steps] == pytest.approx([0, math.pi / 2, -math.pi / 2])
+    assert spec.steps[1].tolerance == pytest.approx(math.radians(5))
+
+
+def test_algorithm_defaults_match_task_dataclasses(write_task):
+    spec = load_task(write_task(BASE))
+    assert spec.collection == Collection()
+    assert spec.execution == Execution()
+    assert spec.evaluation == Evaluation()
+    assert [s.kind for s in spec.steps] == ["insert"]
+
+
+def test_defaults_derived(write_task):
+    spec = load_task(write_task(BASE))
+    assert spec.socket.insertion_depth == pytest.approx(0.012)
+    assert spec.plug.pins[0].length == pytest.approx(0.017)
+    # Pin 9 x 5 mm, plus 4 mm per side, 15 mm high.
+    assert spec.plug.body_size == pytest.approx((0.017, 0.013, 0.015))
+    assert spec.grasp.height == pytest.approx(0.017 + 0.0075)
+    assert spec.grasp.finger_gap == pytest.approx(0.013)
+    assert spec.plug.mass == 0.02 and spec.plug.friction == 0.5
+
+
+def test_exponent_floats_and_explicit_overrides(write_task):
+    text = BASE.replace("clearance_mm: 0.5", "clearance_mm: 5e-1\n  pins:\n    - profile: {kind: rectangle, width_mm: 8, height_mm: 4}")
+    text += "final_pose:\n  position_mm: [400, 10, 60]\n  rpy_deg: [180, 0, 90]\n"
+    spec = load_task(write_task(text))
+    assert spec.plug.clearance == 0.0005
+    pin = spec.plug.pins[0]
+    assert (pin.profile.width, pin.profile.height, pin.inset) == pytest.approx((0.008, 0.004, 0.0))
+    assert spec.final_pose.position == pytest.approx((0.4, 0.01, 0.06))
+    r = rotation_from_quaternion(spec.final_pose.quaternion)
+    assert r[:, 2] == pytest.approx([0, 0, -1], abs=1e-12)
+    assert r[:, 0] == pytest.approx([0, 1, 0], abs=1e-12)
+
+
+def test_polygon_stored_ccw_with_bbox(write_task):
+    clockwise = "[[-4, -3], [-4, 3], [4, 3], [4, -3]]"
+    text = BASE.replace("{kind: rectangle, width_mm: 10, height_mm: 6}", f"{{kind: polygon, vertices_mm: {clockwise}}}")
+    profile = load_task(write_task(text)).socket.holes[0].profile
+    v = np.array(profile.vertices)
+    area = 0.5 * np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
+    assert area > 0
+    assert (profile.width, profile.height) == pytest.approx((0.008, 0.006))
+
+
+def test_load_task_document_keeps_yaml_units(write_task):
+    doc = load_task_document(write_task(BASE))
+    assert isinstance(doc, TaskDocument)
+    assert doc.plug.clearance_mm == 0.5
+    assert doc.plug.pin_length_mm is None
+
+
+def test_resolve_task_by_path_cwd_and_shipped(write_task, tmp_path):
+    path = write_task(BASE)
+    assert resolve_task(str(path)) == path
+    assert resolve_task("usb").parent.name == "tasks"
+    (tmp_path / "tasks").mkdir()
+    local = tmp_path / "tasks" / "usb.yaml"
+    local.write_text(BASE.replace("name: t", "name: usb"))
+    assert resolve_task("usb").resolve() == local.resolve()  # the cwd's tasks/ wins
+
+
+def test_resolve_task_unknown_name_lists_shipped():
+    with pytest.raises(SpecError) as info:
+        resolve_task("no_such_task")
+    (problem,) = info.value.problems
+    assert "no_such_task" in str(problem)
+    for name in SHIPPED:
+        assert name in problem.message
+
+
+def test_resolve_task_missing_path():
+    with pytest.raises(SpecError, match="file not found"):
+        resolve_task("somewhere/missing.yaml")
