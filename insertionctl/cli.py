@@ -7,6 +7,8 @@ status 2, never as a traceback.
 from __future__ import annotations
 
 import json
+
+import numpy as np
 from pathlib import Path
 
 import typer
@@ -103,3 +105,76 @@ def tasks() -> None:
         )
     if failed:
         raise typer.Exit(EXIT_SPEC)
+
+
+def _camera_config(image_size: int, fov_deg: float):
+    from insertionctl.sim.cameras import CameraConfig
+
+    if image_size < 16 or image_size > 1024:
+        err.print(f"--image-size: must be between 16 and 1024 px (got {image_size})", style="red")
+        raise typer.Exit(EXIT_SPEC)
+    return CameraConfig(size=image_size, fov_deg=fov_deg)
+
+
+@app.command()
+def oracle(
+    task: str = typer.Option(..., "--task", help="Task name (tasks/NAME.yaml) or path."),
+    trials: int = typer.Option(50, "--trials", min=1, help="Number of trials."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the per-trial grasp noise."),
+    offset_mm: float = typer.Option(0.0, "--offset-mm", help="Aim this far beside the hole (negative control), mm."),
+    out_dir: Path = typer.Option(None, "--out", help="Write trials.jsonl, summary.json and camera PNGs here."),
+    image_size: int = typer.Option(64, "--image-size", help="Wrist camera resolution for the PNGs (px)."),
+) -> None:
+    """Insert with the true hole and plug pose known: the physics check of a task."""
+    from rich.progress import Progress
+
+    from insertionctl.evaluate.metrics import summarize
+    from insertionctl.files import write_json, write_jsonl, write_png
+    from insertionctl.policy.oracle import run_oracle
+    from insertionctl.sim.cell import SimCell, SimConfig
+
+    spec = _load_or_exit(task)
+    cfg = SimConfig(cameras=_camera_config(image_size, 70.0))
+    with SimCell(spec, cfg, cameras=out_dir is not None) as cell:
+        with Progress(console=err, transient=True) as bar:
+            job = bar.add_task(f"oracle {spec.name}", total=trials)
+            results = run_oracle(cell, trials, seed=seed, lateral_offset=offset_mm * 1e-3,
+                                 progress=lambda i: bar.advance(job))
+        rows = [r.as_dict() for r in results]
+        summary = summarize(rows)
+        if out_dir is not None:
+            left, right = cell.render()
+            write_png(out_dir / "last_trial_end.png", np.concatenate([left, right], axis=1))
+            cell.reset(cell.approach_pose(0.03))
+            left, right = cell.render()
+            write_png(out_dir / "approach.png", np.concatenate([left, right], axis=1))
+            write_jsonl(out_dir / "trials.jsonl", rows)
+            write_json(out_dir / "summary.json", {"task": spec.name, "policy": "oracle", "seed": seed,
+                                                  "offset_mm": offset_mm, **summary})
+    lo, hi = summary["success_ci95"]
+    out.print(
+        f"{spec.name}: oracle {summary['successes']}/{summary['trials']} inserted "
+        f"({100 * summary['success_rate']:.1f}%, 95% CI {100 * lo:.1f}-{100 * hi:.1f}%), "
+        f"mean time {summary['time_mean_s']:.2f} s, peak force mean {summary['peak_force_mean_n']:.1f} N "
+        f"max {summary['peak_force_max_n']:.1f} N, sim errors {summary['errors']}"
+    )
+    if out_dir is not None:
+        out.print(f"wrote {out_dir}/trials.jsonl, summary.json, approach.png, last_trial_end.png")
+
+
+@app.command()
+def show(
+    task: str = typer.Option(..., "--task", help="Task name (tasks/NAME.yaml) or path."),
+    out_dir: Path = typer.Option(Path("out/show"), "--out", help="Folder for the PNGs."),
+    image_size: int = typer.Option(128, "--image-size", help="Wrist camera resolution (px)."),
+    fov_deg: float = typer.Option(70.0, "--fov-deg", help="Wrist camera vertical field of view (deg)."),
+) -> None:
+    """PNGs of both wrist cameras and an overview at the approach and inserted poses."""
+    from insertionctl.sim.cell import SimCell, SimConfig
+    from insertionctl.sim.snapshots import show_task
+
+    spec = _load_or_exit(task)
+    with SimCell(spec, SimConfig(cameras=_camera_config(image_size, fov_deg))) as cell:
+        paths = show_task(cell, out_dir)
+    for p in paths:
+        out.print(f"wrote {p}")

@@ -104,13 +104,16 @@ def create_body(client: int, parts, pose: Pose, rgba, mass: float = 0.0, visual:
         baseVisualShapeIndex=shapes[0][1],
         # placed at the origin first: PyBullet positions a base by its centre of mass
         basePosition=[0.0, 0.0, 0.0],
-        baseInertialFramePosition=[float(v) for v in parts[0].position],
+        baseInertialFramePosition=[float(v) for v in parts[0].position] if mass > 0 else zero3,
         linkMasses=[float(m) for m in masses[1:]],
         linkCollisionShapeIndices=[s[0] for s in shapes[1:]],
         linkVisualShapeIndices=[s[1] for s in shapes[1:]],
         linkPositions=[zero3] * n,
         linkOrientations=[ident] * n,
-        linkInertialFramePositions=[[float(v) for v in part.position] for part in parts[1:]],
+        # link frames sit at the body origin; their inertial frames must too, because PyBullet
+        # places link visual shapes relative to the inertial frame (measured: an offset
+        # inertial frame draws the part twice as far out)
+        linkInertialFramePositions=[zero3] * n,
         linkInertialFrameOrientations=[ident] * n,
         linkParentIndices=[0] * n,
         linkJointTypes=[pb.JOINT_FIXED] * n,
@@ -122,6 +125,10 @@ def create_body(client: int, parts, pose: Pose, rgba, mass: float = 0.0, visual:
     for link in range(-1, n):
         pb.changeDynamics(body, link, collisionMargin=0.0, lateralFriction=friction, restitution=0.0,
                           linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
+        if visual:
+            # matte: TinyRenderer's default specular term paints a white glare band across a
+            # flat board seen at 45 degrees
+            pb.changeVisualShape(body, link, specularColor=[0.0, 0.0, 0.0], physicsClientId=client)
     set_body_pose(client, body, pose)
     return body
 
@@ -130,8 +137,10 @@ def create_static(client: int, parts, pose: Pose, rgba, visual: bool = True, col
                   friction: float = 0.5) -> list[int]:
     """Static bodies for `parts`: boxes and cylinders share one multibody; every convex prism
     is its own base-only body so that its collision margin can be zeroed (see CONVEX_MARGIN)."""
-    prisms = [p for p in parts if isinstance(p, Prism)] if collision else []
-    others = [p for p in parts if not (collision and isinstance(p, Prism))]
+    if not collision:
+        return [create_body(client, parts, pose, rgba, visual=visual, collision=False)]
+    prisms = [p for p in parts if isinstance(p, Prism)]
+    others = [p for p in parts if not isinstance(p, Prism)]
     bodies = [create_body(client, others, pose, rgba, visual=visual, collision=collision, friction=friction)] if others else []
     bodies += [create_body(client, [p], pose, rgba, visual=visual, collision=collision, friction=friction) for p in prisms]
     return bodies

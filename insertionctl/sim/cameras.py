@@ -25,8 +25,8 @@ class CameraConfig:
     size: int = 64  # image width = height (px)
     fov_deg: float = 70.0  # vertical field of view (deg)
     tilt_deg: float = 45.0  # angle between the optical axis and the tool axis (deg)
-    distance: float = 0.10  # camera to aim point (m)
-    aim_depth: float = 0.012  # aim point below the TCP along the tool axis (m)
+    distance: float = 0.11  # camera to aim point (m)
+    aim_depth: float = 0.030  # aim point below the TCP along the tool axis: about the pin tips (m)
     near: float = 0.01  # (m)
     far: float = 1.0  # (m)
 
@@ -68,7 +68,7 @@ class StereoRenderer:
             view = pb.computeViewMatrix(tcp.transform_point(eye).tolist(), aim.tolist(), up.tolist(), physicsClientId=self.client)
             _, _, rgba, _, _ = pb.getCameraImage(
                 self.cfg.size, self.cfg.size, view, self.projection, renderer=pb.ER_TINY_RENDERER,
-                shadow=0, lightDirection=[0.3, 0.2, 1.0], physicsClientId=self.client,
+                shadow=0, lightDirection=[0.3, 0.2, 1.0], lightSpecularCoeff=0.0, physicsClientId=self.client,
             )
             images.append(np.asarray(rgba, dtype=np.uint8).reshape(self.cfg.size, self.cfg.size, 4)[:, :, :3].copy())
         return images[0], images[1]

@@ -308,6 +308,8 @@ class SimCell:
                                        self._setpoints.acceleration)
             pb.setJointMotorControlArray(self.arm, ARM_JOINTS, pb.TORQUE_CONTROL, forces=tau.tolist(),
                                          physicsClientId=c)
+            if self.bodies.lock is not None:
+                self._enforce_lock_limits()
             pb.stepSimulation(physicsClientId=c)
             self._steps += 1
             if self._steps % self.cfg.ft_period == 0:
@@ -328,6 +330,23 @@ class SimCell:
         drift = np.linalg.norm(rel.position - self._held.position)
         if drift > self.cfg.slip_threshold:
             self._attach_plug(rel)
+
+    def _enforce_lock_limits(self) -> None:
+        """Joint limits of the lock cylinder. PyBullet enforces limits only for joints loaded from
+        URDF (changeDynamics' limits had no effect on our createMultiBody joint), so past a limit
+        the friction motor becomes a stiff position motor holding the cylinder at the limit."""
+        lock = self.spec.socket.lock
+        angle, velocity = pb.getJointState(self.bodies.lock, 0, physicsClientId=self.client)[:2]
+        c = self.client
+        if angle > lock.upper or angle < lock.lower:
+            limit = min(max(angle, lock.lower), lock.upper)
+            pb.setJointMotorControl2(self.bodies.lock, 0, pb.POSITION_CONTROL, targetPosition=limit, force=50.0,
+                                     positionGain=1.0, velocityGain=1.0, physicsClientId=c)
+            self._lock_at_limit = True
+        elif getattr(self, "_lock_at_limit", False):
+            pb.setJointMotorControl2(self.bodies.lock, 0, pb.VELOCITY_CONTROL, targetVelocity=0.0, force=lock.friction,
+                                     physicsClientId=c)
+            self._lock_at_limit = False
 
     def _check_stability(self) -> None:
         if not (np.all(np.isfinite(self._q)) and np.all(np.isfinite(self._dq))):

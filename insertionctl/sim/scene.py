@@ -50,7 +50,7 @@ def _create_lock(client: int, spec: TaskSpec, visual: bool, collision: bool) -> 
         linkVisualShapeIndices=[s[1] for s in shapes],
         linkPositions=[[0.0, 0.0, 0.0]] * n,
         linkOrientations=[ident] * n,
-        linkInertialFramePositions=[[float(v) for v in p.position] for p in parts],
+        linkInertialFramePositions=[[0.0, 0.0, 0.0]] * n,  # see bodies.create_body
         linkInertialFrameOrientations=[ident] * n,
         # link 1 turns about the lock axis; the other parts are welded to it
         linkParentIndices=[0] + [1] * (n - 1),
@@ -64,7 +64,6 @@ def _create_lock(client: int, spec: TaskSpec, visual: bool, collision: bool) -> 
         pb.changeDynamics(body, link, collisionMargin=0.0, lateralFriction=spec.plug.friction, restitution=0.0,
                           linearDamping=0.0, angularDamping=0.0, jointDamping=lock.damping,
                           physicsClientId=client)
-    pb.changeDynamics(body, 0, jointLowerLimit=lock.lower, jointUpperLimit=lock.upper, physicsClientId=client)
     # Coulomb friction of the cylinder: a zero-velocity motor whose force is the friction torque
     pb.setJointMotorControl2(body, 0, pb.VELOCITY_CONTROL, targetVelocity=0.0, force=lock.friction,
                              physicsClientId=client)

@@ -1,0 +1,1 @@
+"""Trial statistics and run outputs."""

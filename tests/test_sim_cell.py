@@ -1,0 +1,116 @@
+"""The simulated cell: kinematics agree with PyBullet, the controller tracks and stays bounded,
+the F/T sensor is tared, the lock turns on its joint, instability is raised."""
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from insertionctl.pose import Pose, rotation_from_rpy
+from insertionctl.robot.impedance import ImpedanceGains
+from insertionctl.sim.cell import ARM_JOINTS, TCP_LINK, SimCell, SimConfig
+from insertionctl.sim.exceptions import SimulationUnstable
+from insertionctl.spec import load_task, resolve_task
+
+
+@pytest.fixture(scope="module")
+def cell():
+    with SimCell(load_task(resolve_task("square_peg"))) as c:
+        yield c
+
+
+def test_pinocchio_fk_matches_pybullet(cell):
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = cell.kin.inverse(cell.approach_pose(0.03), np.zeros(6) + [0, -1.9, 1.9, -1.57, -1.57, 0]) + rng.normal(0, 0.2, 6)
+        for i, j in enumerate(ARM_JOINTS):
+            pb.resetJointState(cell.arm, j, q[i], physicsClientId=cell.client)
+        state = pb.getLinkState(cell.arm, TCP_LINK, computeForwardKinematics=True, physicsClientId=cell.client)
+        assert np.linalg.norm(np.array(state[4]) - cell.kin.forward(q).position) < 1e-6
+
+
+def test_ik_reaches_1e6(cell):
+    target = Pose(cell.approach_pose(0.03).position + [0.01, -0.02, 0.005],
+                  rotation_from_rpy(0.1, -0.05, 0.2) @ cell.approach_pose(0.03).rotation)
+    q = cell.kin.inverse(target, np.array([0, -1.9, 1.9, -1.57, -1.57, 0]), tol=1e-6)
+    assert np.linalg.norm(cell.kin.forward(q).position - target.position) < 1e-6
+
+
+def test_free_motion_tracks_and_stays_straight(cell):
+    start = cell.approach_pose(0.05)
+    cell.reset(start)
+    goal = Pose(start.position + [0.0, 0.0, -0.02], start.rotation)
+    worst = 0.0
+    cell.command(goal)
+    for _ in range(100):
+        cell.advance(0.008)
+        p = cell.pose().position
+        worst = max(worst, np.hypot(p[0] - start.position[0], p[1] - start.position[1]))
+    assert np.linalg.norm(cell.pose().position - goal.position) < 2e-4
+    # a vertical move must not wander sideways by anything close to a clearance
+    assert worst < 1e-4
+
+
+def test_wrench_is_tared_in_free_space_and_reads_a_push(cell):
+    cell.reset(cell.approach_pose(0.03))
+    cell.advance(0.2)
+    w = cell.wrench()
+    assert np.linalg.norm(w.force) < 0.3 and np.linalg.norm(w.moment) < 0.05
+    # tilt the tool: payload compensation must keep the reading near zero
+    tilted = Pose(cell.approach_pose(0.03).position, rotation_from_rpy(0.15, 0, 0) @ cell.approach_pose(0.03).rotation)
+    cell.move_to(tilted, timeout=2.0)
+    cell.advance(0.3)
+    assert np.linalg.norm(cell.wrench().force) < 0.5
+
+
+def test_pressing_on_board_force_is_bounded(cell):
+    c = cell.spec.plug.clearance
+    start = cell.approach_pose(0.02)
+    offset = np.array([c + 0.003, 0.0, 0.0])
+    cell.reset(Pose(start.position + offset, start.rotation))
+    cell.move_to(Pose(cell.final_pose.position + offset - [0, 0, 0.05], start.rotation), timeout=1.5)
+    f = cell.wrench().force
+    gains = cell.cfg.gains
+    bound = gains.stiffness * gains.max_position_error
+    assert 0.5 * bound < abs(f[2]) < 1.3 * bound
+    assert cell.insertion_error() > cell.spec.socket.insertion_depth * 0.9
+
+
+def test_instability_is_raised_not_hidden():
+    spec = load_task(resolve_task("square_peg"))
+    wild = SimConfig(gains=ImpedanceGains(rot_damping=20.0))  # far past the 1 kHz stability bound
+    with SimCell(spec, wild, cameras=False) as cell:
+        target = Pose(cell.approach_pose(0.03).position, rotation_from_rpy(0, 0, 0.3) @ cell.approach_pose(0.03).rotation)
+        with pytest.raises(SimulationUnstable, match="joint speed|non-finite|penetrates"):
+            cell.reset(cell.approach_pose(0.03))
+            cell.move_to(target, timeout=2.0)
+
+
+def test_cameras_see_different_views_of_the_plug(cell):
+    cell.reset(cell.approach_pose(0.03))
+    left, right = cell.render()
+    assert left.shape == right.shape == (cell.cfg.cameras.size,) * 2 + (3,)
+    assert left.dtype == np.uint8
+    # the plug's colour is in both views, and the two views are mirror images, not copies
+    plug_rgb = np.array(cell.spec.plug.color[:3]) * 255
+    for img in (left, right):
+        close = np.linalg.norm(img.astype(float) - plug_rgb, axis=2) < 60
+        assert close.mean() > 0.01
+    assert np.abs(left.astype(int) - right.astype(int)).mean() > 5
+    assert np.abs(left.astype(int) - right[:, ::-1].astype(int)).mean() < np.abs(left.astype(int) - right.astype(int)).mean()
+
+
+def test_lock_turns_on_its_joint_within_limits():
+    spec = load_task(resolve_task("lock_3step"))
+    with SimCell(spec, cameras=False) as cell:
+        cell.reset(cell.approach_pose(0.03), lock_angle=0.0)
+        assert abs(cell.lock_angle()) < 1e-9
+        lock = spec.socket.lock
+        # a key turning it hard: a torque far above the lock's friction, applied for 1 s
+        for _ in range(125):
+            pb.applyExternalTorque(cell.bodies.lock, 0, [0, 0, 0.5], pb.WORLD_FRAME, physicsClientId=cell.client)
+            cell.advance(0.008)
+        assert lock.upper - 0.03 < cell.lock_angle() <= lock.upper + 0.03
+        # friction holds it where it was left
+        held = cell.lock_angle()
+        cell.advance(0.5)
+        assert abs(cell.lock_angle() - held) < 0.01
