@@ -2,7 +2,7 @@
 name: ac_2pin
 description: >
   Insert a two-blade AC plug into a wall outlet, 0.4 mm clearance per side. The 2.4 x 7.2 mm slots
-  have rounded ends and are 12.7 mm apart and 15 mm deep, around 1.6 x 6.4 mm blades.
+  are 12.7 mm apart and 15 mm deep, around flat 1.6 x 6.4 mm blades.
   Two pins make the task sensitive to rotation about z as well as position.
 randomization: >
   Each trial starts from a target sampled uniformly within +-5 mm in x and y, +-5 deg about z
@@ -20,10 +20,10 @@ board:
 socket:
   color: dark_grey
   holes:
-    - profile: {kind: stadium, width_mm: 2.4, height_mm: 7.2}
+    - profile: {kind: rectangle, width_mm: 2.4, height_mm: 7.2}
       offset_mm: [-6.35, 0]
       depth_mm: 15
-    - profile: {kind: stadium, width_mm: 2.4, height_mm: 7.2}
+    - profile: {kind: rectangle, width_mm: 2.4, height_mm: 7.2}
       offset_mm: [6.35, 0]
       depth_mm: 15
 

@@ -180,7 +180,8 @@ def test_plug_parts_exact_pins_and_body():
     box, cyl, prism, body = plug_parts(plug)
     assert isinstance(box, Box) and box.half_extents == pytest.approx((5 * MM - c, 3 * MM - c, 9 * MM))
     assert box.position == pytest.approx((-8 * MM, 0.0, 9 * MM)) and box.yaw == 0.1
-    assert isinstance(cyl, Cylinder) and cyl.radius == pytest.approx(4 * MM - c) and cyl.z_range == pytest.approx((0.0, 18 * MM))
+    assert isinstance(cyl, Prism) and cyl.z_range == pytest.approx((0.0, 18 * MM))
+    np.testing.assert_allclose(cyl.footprint(), transform(pin_outline(circ.profile, c), circ.offset, circ.yaw), atol=1e-15)
     assert isinstance(prism, Prism)
     np.testing.assert_allclose(prism.footprint(), transform(pin_outline(half.profile, c), half.offset, half.yaw), atol=1e-15)
     assert body.z_range == pytest.approx((18 * MM, 33 * MM)) and body.half_extents == pytest.approx((15 * MM, 10 * MM, 7.5 * MM))
@@ -189,13 +190,12 @@ def test_plug_parts_exact_pins_and_body():
         assert np.all(gap_per_side(outline, hole) >= c - 1e-9)
 
 
-def test_rounded_pins_are_boxes_and_cylinders():
-    stadium = Pin(PROFILES["stadium"], (0.0, 0.0), 0.0, 10 * MM)
-    parts = plug_parts(make_plug([stadium]))[:-1]
-    assert sorted(type(p).__name__ for p in parts) == ["Box", "Cylinder", "Cylinder"]
-    rounded = Pin(PROFILES["rounded_rectangle"], (0.0, 0.0), 0.0, 10 * MM)
-    assert len(plug_parts(make_plug([rounded], 0.3 * MM))) == 2 + 4 + 1
-    assert len(plug_parts(make_plug([rounded], 1.0 * MM))) == 1 + 1  # clearance beyond the corner radius: sharp
+def test_rounded_pins_are_one_prism_of_the_inset_outline():
+    for kind in ("stadium", "rounded_rectangle", "circle"):
+        pin = Pin(PROFILES[kind], (1 * MM, -2 * MM), 0.3, 10 * MM)
+        parts = plug_parts(make_plug([pin], 0.3 * MM))
+        assert len(parts) == 2 and isinstance(parts[0], Prism)
+        np.testing.assert_allclose(parts[0].footprint(), transform(pin_outline(pin.profile, 0.3 * MM), pin.offset, pin.yaw), atol=1e-15)
 
 
 def test_unequal_pins_hang_from_the_body():

@@ -63,8 +63,8 @@ def test_profile_kinds_in_si():
     assert (circle.width, circle.height) == pytest.approx((0.013, 0.013))
     half = by_name["half_circle"].socket.holes[0].profile
     assert (half.width, half.height) == pytest.approx((0.016, 0.008))
-    stadium = by_name["ac_2pin"].socket.holes[0].profile
-    assert stadium.corner_radius == pytest.approx(0.0012)
+    blade = by_name["ac_2pin"].socket.holes[0].profile
+    assert (blade.kind, blade.width, blade.height) == ("rectangle", pytest.approx(0.0024), pytest.approx(0.0072))
     assert [h.offset[0] for h in by_name["ac_2pin"].socket.holes] == pytest.approx([-0.00635, 0.00635])
     rounded = by_name["square_peg"].socket.holes[0].profile
     assert rounded.corner_radius == pytest.approx(0.001)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as pb
 
-from insertionctl.pose import Pose, quaternion_from_rotation, rotation_from_rotvec
+from insertionctl.pose import Pose, quaternion_from_rotation
 from insertionctl.robot.arm_model import GripperGeometry, arm_urdf_text
 from insertionctl.robot.impedance import ImpedanceGains, impedance_torques, pose_error
 from insertionctl.robot.interface import Observation, Wrench
@@ -86,6 +86,7 @@ class SimCell:
         self.final_pose = final_tcp_in_world(spec.board, spec.socket, spec.grasp)
         self.inserted_plug = inserted_plug_in_world(spec.board, spec.socket)
         self.grip = nominal_grip(spec)
+        self._payload = self._payload_model()
         self.bodies: SceneBodies = build_scene(self.client, spec, self._plug_pose_for(self.final_pose, self.grip), physics=True)
         self.renderer = None
         self.render_bodies = None
@@ -126,7 +127,6 @@ class SimCell:
                                      physicsClientId=self.client)
         pb.enableJointForceTorqueSensor(self.arm, FT_JOINT, True, physicsClientId=self.client)
         self._tcp_in_tool0 = np.array([0.0, 0.0, self.gripper.tcp_distance])
-        self._payload = self._payload_model()
 
     def _plug_com_in_tcp(self, grip: Grip) -> np.ndarray:
         """Approximate plug centre of mass (the body's centre) in the TCP frame."""
@@ -141,7 +141,7 @@ class SimCell:
         palm_com = np.array([0.0, 0.0, g.palm_size[2] / 2])
         finger_z = g.tcp_distance - g.finger_size[2] / 2 + 0.005
         fy = g.finger_gap / 2 + g.finger_size[1] / 2
-        plug_com = self._tcp_in_tool0 + self._plug_com_in_tcp(self.grip if hasattr(self, "grip") else nominal_grip(self.spec))
+        plug_com = self._tcp_in_tool0 + self._plug_com_in_tcp(self.grip)
         coms = [palm_com, np.array([0.0, fy, finger_z]), np.array([0.0, -fy, finger_z]), plug_com]
         m = float(sum(masses))
         return m, sum(mi * ci for mi, ci in zip(masses, coms)) / m
@@ -180,7 +180,7 @@ class SimCell:
         # tare: what the sensor reads at rest, beyond the modelled payload weight, is offset
         self._ft_offset = np.zeros(6)
         self._step_physics(50)
-        self._ft_offset = self._measured_wrench_vector() if True else None
+        self._ft_offset = self._measured_wrench_vector()
         self._steps = 0
 
     def _attach_plug(self, plug_in_tcp: Pose) -> None:
@@ -239,7 +239,6 @@ class SimCell:
         """Command `target` and advance until the TCP is within tolerance, `stop(self)` says
         so (checked every control tick), or `timeout` seconds pass. Returns whether it reached."""
         self.command(target)
-        period = self.cfg.control_period * self.cfg.dt
         t_end = self.time + timeout
         while self.time < t_end:
             self._step_physics(self.cfg.control_period)
@@ -248,7 +247,6 @@ class SimCell:
                 return True
             if stop is not None and stop(self):
                 return False
-        del period
         return False
 
     # ---------------------------------------------------------------- ground truth

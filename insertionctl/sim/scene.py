@@ -22,6 +22,7 @@ from insertionctl.spec.frames import board_in_world
 from insertionctl.spec.task import TaskSpec
 
 TABLE_RGBA = (0.82, 0.80, 0.76, 1.0)
+MOVING_GROUP, STATIC_GROUP = 1, 2  # PyBullet collision filter groups
 
 
 def lock_in_world(spec: TaskSpec) -> Pose:
@@ -88,6 +89,12 @@ def build_scene(client: int, spec: TaskSpec, plug_pose: Pose, physics: bool) -> 
     # the socket's colour marks where the holes are, as a real socket stands out from its panel
     board += create_static(client, [p for p, n in zip(parts, near) if n], board_pose, list(spec.socket.color),
                            collision=physics, friction=spec.board.friction)
+    if physics:
+        # the static pieces touch each other; let them collide only with moving things
+        # (group 1), or every step solves dozens of board-on-board contacts
+        for body in board:
+            for link in range(-1, pb.getNumJoints(body, physicsClientId=client)):
+                pb.setCollisionFilterGroupMask(body, link, STATIC_GROUP, MOVING_GROUP, physicsClientId=client)
     plug = create_body(client, plug_parts(spec.plug), plug_pose, list(spec.plug.color),
                        mass=spec.plug.mass if physics else 0.0, collision=physics, friction=spec.plug.friction)
     lock = _create_lock(client, spec, visual=True, collision=physics) if spec.socket.lock else None
