@@ -21,7 +21,7 @@ def test_validate_shipped_tasks():
     assert len(lines) == 6
     assert all(line.startswith("ok  ") for line in lines)
     assert "(usb: 1 hole, rectangle, clearance 0.30 mm)" in result.stdout
-    assert "(ac_2pin: 2 holes, stadium, clearance 0.40 mm)" in result.stdout
+    assert "(ac_2pin: 2 holes, rectangle, clearance 0.40 mm)" in result.stdout
 
 
 def test_validate_bad_file_one_line_per_problem(write_task):

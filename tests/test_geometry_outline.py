@@ -162,14 +162,18 @@ def test_exact_pin_primitives_keep_the_clearance(kind, clearance):
 
 
 @pytest.mark.parametrize("clearance", CLEARANCES)
-def test_circle_cylinder_against_16_gon_wall(clearance):
+def test_circle_pin_prism_against_16_gon_wall(clearance):
+    """The round pin's prism has its vertices on the inset circle, each facing a wall facet
+    that is tangent to the hole circle: the gap is the clearance at every facet."""
     profile = PROFILES["circle"]
-    (cyl,) = pin_parts(Pin(profile, (0.0, 0.0), 0.0, 10 * MM), clearance, 0.0, 10 * MM)
-    assert cyl.radius == pytest.approx(profile.width / 2 - clearance, abs=1e-15)
+    (prism,) = pin_parts(Pin(profile, (0.0, 0.0), 0.0, 10 * MM), clearance, 0.0, 10 * MM)
+    radii = np.linalg.norm(np.asarray(prism.vertices), axis=1)
+    np.testing.assert_allclose(radii, profile.width / 2 - clearance, atol=EPS)
     hole = hole_outline(profile)
     assert len(hole) == 16
     _, apothem = halfplanes(hole)
-    np.testing.assert_allclose(apothem - cyl.radius, clearance, atol=EPS)
+    np.testing.assert_allclose(apothem - radii.max(), clearance, atol=EPS)
+    np.testing.assert_allclose(gap_per_side(np.asarray(prism.vertices), hole), clearance, atol=EPS)
 
 
 def test_segments_configurable():

@@ -48,7 +48,7 @@ def test_gap_to_walls_equals_clearance(cell):
     if cell.spec.name == "ac_2pin":
         # Known defect, tracked: PyBullet reports 0.198 mm instead of 0.400 mm between the second
         # blade (a plug link) and one wall box, although the geometry has no intrusion (checked
-        # with intersect_convex). strict: the day it is fixed this test says so.
+        # with intersect_convex). Remove this xfail once the cause is found.
         pytest.xfail("second-blade gap reads 0.2 mm short in PyBullet; geometry is exact")
     c = cell.client
     lifted = cell.inserted_plug @ Pose(np.array([0.0, 0.0, 0.002]), np.eye(3))
