@@ -34,14 +34,6 @@ class Kinematics:
             self.model, self.data, np.asarray(q, dtype=float), self.frame_id, pin.LOCAL_WORLD_ALIGNED
         )
 
-    def pose_and_jacobian(self, q) -> tuple[Pose, np.ndarray]:
-        """Both at once: one kinematics pass instead of two (the control loop's hot path)."""
-        q = np.asarray(q, dtype=float)
-        jac = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
-        # computeFrameJacobian has run forwardKinematics; only this frame needs placing
-        m = pin.updateFramePlacement(self.model, self.data, self.frame_id)
-        return Pose(m.translation.copy(), m.rotation.copy()), jac
-
     def gravity(self, q) -> np.ndarray:
         """Joint torques (N m) that hold the arm still against gravity."""
         return pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, dtype=float)).copy()
@@ -54,14 +46,6 @@ class Kinematics:
         m = pin.updateFramePlacement(self.model, self.data, self.frame_id)
         jac = pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
         return m.translation, m.rotation, jac, self.data.nle, self.data.M
-
-    def bias_and_inertia(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
-        """Coriolis + centrifugal + gravity torques (N m) and the joint-space inertia matrix."""
-        q = np.asarray(q, dtype=float)
-        nle = pin.nonLinearEffects(self.model, self.data, q, np.asarray(dq, dtype=float)).copy()
-        mass = pin.crba(self.model, self.data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills the upper triangle only
-        return nle, mass
 
     def inverse(self, target: Pose, q0, tol: float = 1e-6, max_iter: int = 200, damping: float = 1e-6) -> np.ndarray:
         """Joint angles placing the frame at `target`, by damped least squares from `q0`.
