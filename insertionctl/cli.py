@@ -19,6 +19,7 @@ from insertionctl.spec.schema import json_schema
 from insertionctl.units import to_mm
 
 EXIT_SPEC = 2
+DEFAULT_FOV_DEG = 45.0  # = CameraConfig.fov_deg, kept here so --help does not import the simulator
 
 app = typer.Typer(
     help="InsertionNet 2.0 in simulation, driven by YAML task files.",
@@ -134,7 +135,7 @@ def oracle(
     from insertionctl.sim.cell import SimCell, SimConfig
 
     spec = _load_or_exit(task)
-    cfg = SimConfig(cameras=_camera_config(image_size, 70.0))
+    cfg = SimConfig(cameras=_camera_config(image_size, DEFAULT_FOV_DEG))
     with SimCell(spec, cfg, cameras=out_dir is not None) as cell:
         with Progress(console=err, transient=True) as bar:
             job = bar.add_task(f"oracle {spec.name}", total=trials)
@@ -167,7 +168,7 @@ def show(
     task: str = typer.Option(..., "--task", help="Task name (tasks/NAME.yaml) or path."),
     out_dir: Path = typer.Option(Path("out/show"), "--out", help="Folder for the PNGs."),
     image_size: int = typer.Option(128, "--image-size", help="Wrist camera resolution (px)."),
-    fov_deg: float = typer.Option(70.0, "--fov-deg", help="Wrist camera vertical field of view (deg)."),
+    fov_deg: float = typer.Option(DEFAULT_FOV_DEG, "--fov-deg", help="Wrist camera vertical field of view (deg)."),
 ) -> None:
     """PNGs of both wrist cameras and an overview at the approach and inserted poses."""
     from insertionctl.sim.cell import SimCell, SimConfig
@@ -178,3 +179,118 @@ def show(
         paths = show_task(cell, out_dir)
     for p in paths:
         out.print(f"wrote {p}")
+
+
+EXIT_INTERRUPTED = 130
+dataset_app = typer.Typer(help="Inspect collected datasets.", no_args_is_help=True)
+app.add_typer(dataset_app, name="dataset")
+
+
+def _open_dataset_or_exit(path: Path):
+    from insertionctl.collect.dataset import DatasetError, open_dataset
+
+    try:
+        return open_dataset(path)
+    except DatasetError as e:
+        hint = ""
+        folder = path if path.is_dir() else path.parent
+        if (folder / "shards").is_dir() and not (folder / "dataset.h5").exists():
+            hint = " (a collection was stopped before assembling: re-run the same collect command to resume)"
+        err.print(f"{e}{hint}", style="red")
+        raise typer.Exit(EXIT_SPEC) from None
+
+
+@app.command()
+def collect(
+    task: str = typer.Option(..., "--task", help="Task name (tasks/NAME.yaml) or path."),
+    iterations: int = typer.Option(None, "--iterations", min=1, help="Algorithm 1 iterations N (default: the spec's)."),
+    unlabeled: int = typer.Option(None, "--unlabeled", min=0, help="Unlabeled samples M (default: the spec's)."),
+    workers: int = typer.Option(1, "--workers", min=1, help="Worker processes, each with its own simulation."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the random targets."),
+    out_dir: Path = typer.Option(None, "--out", help="Dataset folder (default runs/TASK/collect)."),
+    image_size: int = typer.Option(64, "--image-size", help="Wrist camera resolution (px)."),
+) -> None:
+    """General Backward Learning (Algorithm 1): labeled and unlabeled samples into DIR/dataset.h5.
+
+    Resumable: re-running the same command after a kill or Ctrl-C continues where it stopped."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from insertionctl.collect.runner import CollectionInterrupted, CollectSettings
+    from insertionctl.collect.runner import collect as run_collect
+    from insertionctl.collect.shards import ShardError
+    from insertionctl.sim.cell import SimConfig
+
+    spec = _load_or_exit(task)
+    out_dir = out_dir or Path("runs") / spec.name / "collect"
+    settings = CollectSettings(
+        iterations=iterations or spec.collection.iterations,
+        unlabeled=spec.collection.unlabeled if unlabeled is None else unlabeled,
+        seed=seed, workers=workers, sim=SimConfig(cameras=_camera_config(image_size, DEFAULT_FOV_DEG)))
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  TextColumn("{task.fields[note]}"), console=err, transient=True) as bar:
+        job = None
+        unstable = 0
+
+        def start(todo, total):
+            nonlocal job
+            job = bar.add_task(f"collect {spec.name}", total=todo, note=f"{total - todo} resumed")
+
+        def step(family, index, size, reason):
+            nonlocal unstable
+            unstable += bool(reason)
+            bar.update(job, advance=1, note=f"unstable {unstable}" if unstable else "")
+
+        try:
+            s = run_collect(spec, out_dir, settings, on_progress=step, on_start=start)
+        except ShardError as e:
+            err.print(str(e), style="red")
+            raise typer.Exit(EXIT_SPEC) from None
+        except CollectionInterrupted as e:
+            s = e.summary
+            err.print(f"interrupted: kept {s.samples} samples in {s.path} (marked incomplete); "
+                      "re-run the same command to resume", style="yellow")
+            raise typer.Exit(EXIT_INTERRUPTED) from None
+    c = s.counts
+    note = "up to date, nothing to do" if s.ran == 0 else f"{s.ran} iterations simulated in {s.seconds:.1f} s"
+    out.print(f"{spec.name}: {s.samples} samples ({c['high']} high, {c['low']} low, {c['unlabeled']} unlabeled), "
+              f"{s.unstable} unstable iterations ({s.discarded} samples discarded); {note}")
+    out.print(f"wrote {s.path}")
+
+
+@dataset_app.command("info")
+def dataset_info(path: Path = typer.Argument(..., help="dataset.h5 or the folder holding it."),
+                 as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table.")) -> None:
+    """Counts by kind, label statistics per axis, provenance."""
+    from insertionctl.collect.inspect import info
+
+    d = info(_open_dataset_or_exit(path))
+    if as_json:
+        print(json.dumps(d, indent=2))
+        return
+    c = d["counts"]
+    out.print(f"{d['path']}: task {d['task']} (spec {d['spec_hash']}), seed {d['seed']}, "
+              f"{'complete' if d['complete'] else 'INCOMPLETE'}")
+    out.print(f"samples {d['samples']}: high {c['high']}, low {c['low']}, unlabeled {c['unlabeled']}; "
+              f"{d['iterations']} iterations, {d['unstable_iterations']} unstable ({d['discarded_samples']} samples discarded)")
+    out.print(f"images {d['image_size_px']} px; {d['bytes'] / 1e6:.2f} MB, {d['bytes_per_sample'] / 1e3:.1f} kB per sample")
+    out.print("label L_final - E   unit      mean      std       min       max   median|x|")
+    for r in d["labels"]:
+        out.print(f"  {r['axis']:<17} {r['unit']:<4} {r['mean']:9.2f} {r['std']:8.2f} {r['min']:9.2f} {r['max']:9.2f} "
+                  f"{r['median_abs']:9.2f}")
+
+
+@dataset_app.command("show")
+def dataset_show(path: Path = typer.Argument(..., help="dataset.h5 or the folder holding it."),
+                 out_file: Path = typer.Option(Path("out/dataset_grid.png"), "--out", help="PNG to write."),
+                 count: int = typer.Option(16, "--count", min=1, max=256, help="Samples on the sheet."),
+                 seed: int = typer.Option(0, "--seed", help="Which samples (random pick).")) -> None:
+    """A contact sheet of stereo pairs with their labels."""
+    from insertionctl.collect.inspect import contact_sheet
+
+    ds = _open_dataset_or_exit(path)
+    try:
+        written = contact_sheet(ds, out_file, count=count, seed=seed)
+    except ValueError as e:
+        err.print(str(e), style="red")
+        raise typer.Exit(EXIT_SPEC) from None
+    out.print(f"wrote {written}")

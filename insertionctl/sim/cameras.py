@@ -23,10 +23,11 @@ from insertionctl.pose import Pose
 @dataclass(frozen=True)
 class CameraConfig:
     size: int = 64  # image width = height (px)
-    fov_deg: float = 70.0  # vertical field of view (deg)
+    # 45 deg: at 70 a 64 px image spent about 3 px on a 13 mm hole (measured on the contact sheet)
+    fov_deg: float = 45.0  # vertical field of view (deg)
     tilt_deg: float = 45.0  # angle between the optical axis and the tool axis (deg)
     distance: float = 0.11  # camera to aim point (m)
-    aim_depth: float = 0.030  # aim point below the TCP along the tool axis: about the pin tips (m)
+    aim_depth: float = 0.040  # aim point below the TCP along the tool axis: just below the pin tips (m)
     near: float = 0.01  # (m)
     far: float = 1.0  # (m)
 

@@ -23,7 +23,7 @@ from insertionctl.sim.bodies import body_pose, inertial_offset, set_body_pose
 from insertionctl.sim.cameras import CameraConfig, StereoRenderer
 from insertionctl.sim.exceptions import SimulationUnstable
 from insertionctl.sim.scene import SceneBodies, build_scene
-from insertionctl.spec.frames import final_tcp_in_world, inserted_plug_in_world, plug_in_tcp
+from insertionctl.spec.frames import inserted_plug_in_world, plug_in_tcp
 from insertionctl.spec.task import TaskSpec
 
 ARM_JOINTS = (1, 2, 3, 4, 5, 6)  # PyBullet joint i+1 is Pinocchio q[i]; joint 0 is fixed
@@ -79,11 +79,15 @@ class SimCell:
         self.cfg = config or SimConfig()
         self.gripper = GripperGeometry(finger_gap=spec.grasp.finger_gap)
         self.client = pb.connect(pb.DIRECT)
+        # sorted contact pairs: without them the solver order, and so the result, depends on
+        # what the world did before the current episode (measured: 0.03 mm apart after two
+        # earlier iterations), and a dataset would depend on how work was split over workers
         pb.setPhysicsEngineParameter(fixedTimeStep=self.cfg.dt, numSolverIterations=self.cfg.solver_iterations,
-                                     physicsClientId=self.client)
+                                     deterministicOverlappingPairs=1, physicsClientId=self.client)
         pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
         self._load_arm()
-        self.final_pose = final_tcp_in_world(spec.board, spec.socket, spec.grasp)
+        # L_final as the spec resolved it (derived from socket and grasp, or overridden)
+        self.final_pose = Pose.from_xyz_quat(spec.final_pose.position, spec.final_pose.quaternion)
         self.inserted_plug = inserted_plug_in_world(spec.board, spec.socket)
         self.grip = nominal_grip(spec)
         self._payload = self._payload_model()

@@ -235,7 +235,8 @@ Step = Annotated[Union[InsertStep, RotateStep], Field(discriminator="kind")]
 
 class CollectionDoc(_Doc):
     r0_mm: Positive = Field(10.0, description="Algorithm 1 r_0: position std of the random targets (mm).")
-    theta0_deg: NonNegative = Field(10.0, description="Algorithm 1 theta_0: angle std of the random targets (deg).")
+    theta0_deg: NonNegative = Field(10.0, description="Algorithm 1 theta_0: std of the random targets' rotation about the tool axis (deg).")
+    tilt0_deg: NonNegative = Field(0.0, description="Std of the random targets' tilt about the tool x and y axes (deg); the paper draws all three angles with theta_0, see README.")
     z_max_mm: Positive = Field(50.0, description="Algorithm 1 z_max: maximum height of T_high above z_0 (mm).")
     iterations: int = Field(150, gt=0, description="Algorithm 1 N_tau: number of backward-learning iterations.")
     t_max_s: Positive = Field(1.0, description="Algorithm 1 t_max: reaching time per target (s).")

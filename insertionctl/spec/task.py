@@ -161,6 +161,7 @@ class Collection:
     t_max: float = 1.0  # reaching time budget per target (s)
     points_per_move: int = 10  # P_rc: records per t_max
     unlabeled: int = 150  # unlabeled samples around the hole
+    tilt0: float = 0.0  # tilt std about the tool x and y axes (rad); the paper uses theta0 for all three
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,130 @@
+"""The dataset file: HDF5, one row per sample in flat, chunked, gzip-compressed columns.
+
+Layout (readable with h5py alone, see the README):
+    /samples/left, /samples/right   (N, H, W, 3) uint8   wrist camera images
+    /samples/force                  (N, 3) float32       N, TCP frame, contact only (tared)
+    /samples/moment                 (N, 3) float32       N m, about the TCP, TCP frame
+    /samples/pose                   (N, 7) float64       TCP x y z (m), quaternion x y z w, world
+    /samples/label                  (N, 6) float64       L_final - E (m, rad); NaN if unlabeled
+    /samples/kind                   (N,) uint8           index into attrs kind_names
+    /samples/iteration              (N,) int32           iteration (or unlabeled move) index
+    /samples/time                   (N,) float64         s since the iteration's reset
+    /samples/grip_drift             (N,) float32         m the plug has slipped in the fingers
+    root attrs                      format, task, spec_hash, spec_json, collection_json, seed,
+                                    cameras_json, versions_json, complete, counts_json, ...
+Rows are ordered by family (labeled first), iteration, then time, whatever the worker count.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from typing import TYPE_CHECKING
+
+from insertionctl.collect.targets import KINDS
+
+if TYPE_CHECKING:  # the simulator is not needed to read a dataset
+    from insertionctl.collect.episode import IterationRecord
+
+FORMAT = "insertionctl-dataset"
+FORMAT_VERSION = 1
+COLUMNS = ("left", "right", "force", "moment", "pose", "label", "kind", "iteration", "time", "grip_drift")
+UNITS = {"force": "N", "moment": "N m", "pose": "m, quaternion xyzw", "label": "m m m rad rad rad", "time": "s",
+         "grip_drift": "m", "left": "RGB", "right": "RGB"}
+IMAGE_CHUNK = 16  # samples per image chunk: small enough for random access while training
+
+
+class DatasetError(Exception):
+    """A file that is not a usable insertionctl dataset; the message names the file and why."""
+
+
+def write_dataset(path: Path, records: list["IterationRecord"], attrs: dict) -> None:
+    """Write all `records` (already in row order) to `path` atomically."""
+    import h5py
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    filled = [r for r in records if r.size]
+    n = sum(r.size for r in filled)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["kind_names"] = list(KINDS)
+            for k, v in attrs.items():
+                f.attrs[k] = v
+            g = f.create_group("samples")
+            if filled:
+                first = filled[0].columns
+                for name in COLUMNS:
+                    col = first[name]
+                    chunks = (min(IMAGE_CHUNK, n),) + col.shape[1:] if col.ndim == 4 else None
+                    ds = g.create_dataset(name, shape=(n,) + col.shape[1:], dtype=col.dtype, chunks=chunks or True,
+                                          compression="gzip", compression_opts=4, shuffle=True)
+                    if name in UNITS:
+                        ds.attrs["units"] = UNITS[name]
+                row = 0
+                for r in filled:
+                    for name in COLUMNS:
+                        g[name][row:row + r.size] = r.columns[name]
+                    row += r.size
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+@dataclass
+class Dataset:
+    """An opened dataset file: root attributes parsed, columns read on demand."""
+
+    path: Path
+    attrs: dict
+    size: int
+
+    def column(self, name: str) -> np.ndarray:
+        import h5py
+
+        with h5py.File(self.path, "r") as f:
+            return f["samples"][name][...] if self.size else np.zeros((0,))
+
+    def json_attr(self, name: str):
+        return json.loads(self.attrs[name])
+
+
+def open_dataset(path: Path) -> Dataset:
+    """Check that `path` is a dataset this package wrote; raise DatasetError with one line if not."""
+    import h5py
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "dataset.h5"
+    if not path.is_file():
+        raise DatasetError(f"{path}: no such dataset file")
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+            if attrs.get("format") != FORMAT:
+                raise DatasetError(f"{path}: not an insertionctl dataset (HDF5 without format={FORMAT!r})")
+            if int(attrs.get("format_version", -1)) != FORMAT_VERSION:
+                raise DatasetError(f"{path}: dataset format version {attrs.get('format_version')} is not {FORMAT_VERSION}")
+            g = f.get("samples")
+            if g is None:
+                raise DatasetError(f"{path}: no /samples group")
+            sizes = {name: g[name].shape[0] for name in COLUMNS if name in g}
+            if sizes and (set(sizes) != set(COLUMNS) or len(set(sizes.values())) != 1):
+                raise DatasetError(f"{path}: columns missing or of unequal length: {sizes}")
+            size = next(iter(sizes.values())) if sizes else 0
+    except DatasetError:
+        raise
+    except (OSError, KeyError, ValueError) as exc:
+        raise DatasetError(f"{path}: not a readable HDF5 dataset ({' '.join(str(exc).split())})") from None
+    return Dataset(path, attrs, size)

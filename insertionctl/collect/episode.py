@@ -1,0 +1,84 @@
+"""One iteration of Algorithm 1 on a simulated cell: reset, move through the targets under
+impedance control, record pose, both images and the wrench every t_max / P_rc seconds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from insertionctl.collect.targets import KINDS, IterationPlan
+from insertionctl.correction import correction
+from insertionctl.pose import Pose
+from insertionctl.robot.exceptions import RobotError
+from insertionctl.robot.impedance import pose_error
+from insertionctl.sim.cell import SimCell
+from insertionctl.sim.exceptions import SimulationError
+
+REACH_POSITION = 5e-4  # a target counts as reached within this distance (m)
+REACH_ANGLE = np.deg2rad(0.3)  # and this angle (rad)
+
+
+@dataclass
+class IterationRecord:
+    """The samples of one iteration as columns, or why it was dropped (`unstable`)."""
+
+    family: int
+    index: int
+    columns: dict[str, np.ndarray] = field(default_factory=dict)
+    unstable: str = ""  # reason; the iteration's samples are then discarded
+    discarded: int = 0  # samples dropped with an unstable iteration
+
+    @property
+    def size(self) -> int:
+        return len(self.columns["kind"]) if self.columns else 0
+
+
+def _reached(cell: SimCell, target: Pose) -> bool:
+    e = pose_error(target, cell.pose())
+    return bool(np.linalg.norm(e[:3]) < REACH_POSITION and np.linalg.norm(e[3:]) < REACH_ANGLE)
+
+
+def run_iteration(cell: SimCell, plan: IterationPlan, limit: int | None = None) -> IterationRecord:
+    """Run `plan` on `cell`, at most `limit` samples. Labels are L_final - E with E the
+    measured TCP pose at the moment of the record (see `insertionctl.correction`)."""
+    spec = cell.spec
+    period = spec.collection.t_max / spec.collection.points_per_move
+    final = cell.final_pose
+    rows: list[tuple] = []
+    try:
+        cell.reset(plan.start)
+        t0 = cell.time
+        for target, kind, count in zip(plan.targets, plan.kinds, plan.records):
+            cell.command(target)
+            t_move = cell.time
+            taken = 0
+            while limit is None or len(rows) < limit:
+                obs = cell.observe()
+                label = np.full(6, np.nan) if kind == "unlabeled" else correction(final, obs.pose)
+                rows.append((obs, label, kind, obs.time - t0, cell.grip_drift()))
+                taken += 1
+                if count and taken == count:
+                    break
+                cell.advance(period)
+                if not count and (cell.time - t_move >= spec.collection.t_max - 1e-9 or _reached(cell, target)):
+                    break
+    except (SimulationError, RobotError) as exc:
+        return IterationRecord(plan.family, plan.index, unstable=f"{type(exc).__name__}: {exc}", discarded=len(rows) + 1)
+    return IterationRecord(plan.family, plan.index, _columns(rows, plan.index))
+
+
+def _columns(rows: list[tuple], index: int) -> dict[str, np.ndarray]:
+    obs = [r[0] for r in rows]
+    return {
+        "left": np.stack([o.left for o in obs]).astype(np.uint8),
+        "right": np.stack([o.right for o in obs]).astype(np.uint8),
+        "force": np.array([o.wrench.force for o in obs], dtype=np.float32),
+        "moment": np.array([o.wrench.moment for o in obs], dtype=np.float32),
+        "pose": np.array([np.r_[o.pose.position, o.pose.quaternion] for o in obs], dtype=np.float64),
+        "label": np.array([r[1] for r in rows], dtype=np.float64),
+        "kind": np.array([KINDS.index(r[2]) for r in rows], dtype=np.uint8),
+        "iteration": np.full(len(rows), index, dtype=np.int32),
+        "time": np.array([r[3] for r in rows], dtype=np.float64),
+        "grip_drift": np.array([r[4] for r in rows], dtype=np.float32),
+    }

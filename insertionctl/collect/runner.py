@@ -1,0 +1,233 @@
+"""Collect a dataset: plan the iterations, run the missing ones on W worker processes, write
+each as a shard, then assemble `dataset.h5` from the shards.
+
+Every iteration depends only on (seed, family, index), so the dataset is the same for any
+worker count and a resumed run ends where an uninterrupted one would. The unit of loss on a
+SIGKILL is the iteration being simulated; Ctrl-C assembles what is finished into a dataset
+marked incomplete, and the next run resumes from the shards.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import platform
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from insertionctl.collect import shards
+from insertionctl.collect.dataset import FORMAT_VERSION, DatasetError, open_dataset, write_dataset
+from insertionctl.collect.episode import IterationRecord, run_iteration
+from insertionctl.collect.targets import LABELED, UNLABELED, labeled_plan, unlabeled_iterations, unlabeled_plan
+from insertionctl.sim.cameras import camera_poses_in_tcp, intrinsics
+from insertionctl.sim.cell import SimCell, SimConfig
+from insertionctl.spec.fingerprint import canonical_json, content_hash, spec_dict, spec_hash
+from insertionctl.spec.task import TaskSpec
+
+
+@dataclass(frozen=True)
+class CollectSettings:
+    iterations: int
+    unlabeled: int  # samples
+    seed: int = 0
+    workers: int = 1
+    sim: SimConfig = field(default_factory=SimConfig)
+
+
+@dataclass
+class CollectSummary:
+    path: Path
+    samples: int
+    counts: dict
+    unstable: int
+    discarded: int
+    ran: int  # iterations simulated by this call (the rest came from shards)
+    seconds: float
+    complete: bool
+
+
+class CollectionInterrupted(Exception):
+    def __init__(self, summary: CollectSummary):
+        super().__init__("interrupted")
+        self.summary = summary
+
+
+def _journal_settings(spec: TaskSpec, settings: CollectSettings) -> dict:
+    """What a shard depends on. Counts are left out, so a run with more iterations reuses
+    the shards of a smaller one."""
+    d = spec_dict(spec)
+    d["collection"] = {k: v for k, v in d["collection"].items() if k not in ("iterations", "unlabeled")}
+    return {"format_version": FORMAT_VERSION, "spec": content_hash(d), "seed": settings.seed,
+            "sim": content_hash(asdict(settings.sim))}
+
+
+def camera_description(cfg) -> dict:
+    """Intrinsics (px) and each camera's pose in the TCP frame (4x4, OpenGL convention:
+    the camera looks along its -z, image up is its +y)."""
+    eyes, aim, up = camera_poses_in_tcp(cfg)
+    extrinsics = {}
+    for name, eye in zip(("left", "right"), eyes):
+        z = (eye - aim) / np.linalg.norm(eye - aim)
+        x = np.cross(up, z)
+        x /= np.linalg.norm(x)
+        m = np.eye(4)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, np.cross(z, x), z, eye
+        extrinsics[name] = m.tolist()
+    return {"intrinsics": intrinsics(cfg), "camera_in_tcp": extrinsics, "config": asdict(cfg)}
+
+
+def _versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version()}
+    for pkg in ("insertionctl", "numpy", "pybullet", "pin", "h5py"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "unknown"
+    return out
+
+
+def _plans(spec: TaskSpec, final, settings: CollectSettings) -> list[tuple[int, int]]:
+    jobs = [(LABELED, i) for i in range(settings.iterations)]
+    jobs += [(UNLABELED, i) for i in range(unlabeled_iterations(spec, settings.unlabeled))]
+    return jobs
+
+
+def _plan(spec: TaskSpec, final, seed: int, family: int, index: int):
+    return (labeled_plan if family == LABELED else unlabeled_plan)(spec, final, seed, index)
+
+
+# ------------------------------------------------------------------ worker processes
+_worker: dict = {}
+
+
+def _worker_init(spec: TaskSpec, sim: SimConfig, seed: int, folder: str) -> None:
+    _worker.update(spec=spec, sim=sim, seed=seed, folder=Path(folder), cell=SimCell(spec, sim))
+
+
+def _worker_job(job: tuple[int, int]) -> tuple[int, int, int, str]:
+    cell: SimCell = _worker["cell"]
+    record = run_iteration(cell, _plan(cell.spec, cell.final_pose, _worker["seed"], *job))
+    if record.unstable:  # start the next iteration from a fresh simulation
+        cell.close()
+        _worker["cell"] = SimCell(_worker["spec"], _worker["sim"])
+    shards.write_shard(_worker["folder"], record)
+    return job[0], job[1], record.size, record.unstable
+
+
+def _run_jobs(spec, settings, folder: Path, jobs, progress) -> None:
+    if not jobs:
+        return
+    if settings.workers <= 1:
+        _worker_init(spec, settings.sim, settings.seed, str(folder))
+        try:
+            for job in jobs:
+                progress(*_worker_job(job))
+        finally:
+            _worker.pop("cell").close()
+        return
+    ctx = mp.get_context("spawn")  # no PyBullet or torch state shared across a fork
+    pool = ctx.Pool(min(settings.workers, len(jobs)), initializer=_worker_init,
+                    initargs=(spec, settings.sim, settings.seed, str(folder)))
+    try:
+        for result in pool.imap_unordered(_worker_job, jobs):
+            progress(*result)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+
+
+# ------------------------------------------------------------------ assembly
+def _assemble(spec: TaskSpec, settings: CollectSettings, out: Path, folder: Path, jobs, complete: bool,
+              ran: int, started: float) -> CollectSummary:
+    records: list[IterationRecord] = []
+    unstable, discarded = [], 0
+    left = settings.unlabeled
+    for family, index in jobs:
+        if not shards.done(folder, family, index):
+            continue
+        r = shards.read_shard(shards.shard_path(folder, family, index))
+        if r.unstable:
+            unstable.append({"family": family, "index": index, "reason": r.unstable})
+            discarded += r.discarded
+            continue
+        if family == UNLABELED:  # exactly `unlabeled` samples: the last move is cut short
+            keep = max(0, min(r.size, left))
+            left -= keep
+            r.columns = {k: v[:keep] for k, v in r.columns.items()}
+        records.append(r)
+    kinds = np.concatenate([r.columns["kind"] for r in records]) if records else np.zeros(0, np.uint8)
+    from insertionctl.collect.targets import KINDS
+
+    counts = {name: int(np.sum(kinds == i)) for i, name in enumerate(KINDS)}
+    collection = asdict(spec.collection) | {"iterations": settings.iterations, "unlabeled": settings.unlabeled}
+    attrs = {
+        "task": spec.name,
+        "spec_hash": spec_hash(spec),
+        "spec_json": canonical_json(spec_dict(spec)),
+        "journal_json": canonical_json(_journal_settings(spec, settings)),
+        "collection_json": canonical_json(collection),
+        "seed": settings.seed,
+        "cameras_json": canonical_json(camera_description(settings.sim.cameras)),
+        "final_pose_json": canonical_json({"position": list(spec.final_pose.position),
+                                           "quaternion_xyzw": list(spec.final_pose.quaternion)}),
+        "sim_json": canonical_json(asdict(settings.sim)),
+        "versions_json": canonical_json(_versions()),
+        "counts_json": canonical_json(counts),
+        "unstable_json": canonical_json(unstable),
+        "discarded": discarded,
+        "complete": bool(complete),
+        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    path = out / "dataset.h5"
+    write_dataset(path, records, attrs)
+    return CollectSummary(path, int(len(kinds)), counts, len(unstable), discarded, ran, time.time() - started, complete)
+
+
+def _up_to_date(out: Path, spec: TaskSpec, settings: CollectSettings) -> bool:
+    try:
+        ds = open_dataset(out / "dataset.h5")
+    except DatasetError:
+        return False
+    c = ds.json_attr("collection_json")
+    return (bool(ds.attrs.get("complete")) and ds.attrs.get("journal_json") == canonical_json(_journal_settings(spec, settings))
+            and c.get("iterations") == settings.iterations and c.get("unlabeled") == settings.unlabeled)
+
+
+def collect(spec: TaskSpec, out: Path, settings: CollectSettings, on_progress=None, on_start=None) -> CollectSummary:
+    """Collect into `out/dataset.h5`, journaling in `out/shards/`. `on_start(todo, total)` is
+    called once, `on_progress(family, index, size, unstable)` after each simulated iteration.
+    Raises `shards.ShardError` for a folder made with other settings, `CollectionInterrupted`
+    (holding the summary of the partial dataset it wrote) on Ctrl-C."""
+    started = time.time()
+    out = Path(out)
+    folder = out / "shards"
+    folder.mkdir(parents=True, exist_ok=True)
+    shards.check_manifest(folder, _journal_settings(spec, settings))
+    jobs = _plans(spec, spec.final_pose, settings)
+    if _up_to_date(out, spec, settings):
+        ds = open_dataset(out / "dataset.h5")
+        return CollectSummary(ds.path, ds.size, ds.json_attr("counts_json"), len(ds.json_attr("unstable_json")),
+                              int(ds.attrs["discarded"]), 0, time.time() - started, True)
+    todo = [j for j in jobs if not shards.done(folder, *j)]
+    if on_start is not None:
+        on_start(len(todo), len(jobs))
+    ran = 0
+
+    def progress(family, index, size, unstable):
+        nonlocal ran
+        ran += 1
+        if on_progress is not None:
+            on_progress(family, index, size, unstable)
+
+    try:
+        _run_jobs(spec, settings, folder, todo, progress)
+    except KeyboardInterrupt:
+        raise CollectionInterrupted(_assemble(spec, settings, out, folder, jobs, False, ran, started)) from None
+    return _assemble(spec, settings, out, folder, jobs, True, ran, started)

@@ -1,0 +1,34 @@
+"""A resolved spec as plain JSON, and its content hash.
+
+Artifacts (datasets, checkpoints, runs) carry the hash so that a stale artifact is detected:
+it covers every resolved SI value, not the YAML text, so comments and key order do not count
+and neither does where the file lives (`source`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+
+from insertionctl.spec.task import TaskSpec
+
+
+def spec_dict(spec: TaskSpec) -> dict:
+    """Every resolved field, SI units, tuples as lists; `source` left out."""
+    d = dataclasses.asdict(spec)
+    d.pop("source", None)
+    return d
+
+
+def canonical_json(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def content_hash(obj) -> str:
+    """sha256 of the canonical JSON of `obj`, first 16 hex digits."""
+    return hashlib.sha256(canonical_json(obj).encode()).hexdigest()[:16]
+
+
+def spec_hash(spec: TaskSpec) -> str:
+    return content_hash(spec_dict(spec))
