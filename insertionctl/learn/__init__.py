@@ -1,0 +1,1 @@
+"""Learned residual policy: ResNet18 backbone, batch-shared augmentations, multi-objective network."""
