@@ -146,6 +146,11 @@ def test_dataset_contents(spec, clean):
     assert ds.json_attr("collection_json")["iterations"] == SMALL["iterations"]
     assert set(ds.json_attr("versions_json")) >= {"numpy", "pybullet", "pin", "h5py"}
     assert len(ds.attrs["spec_hash"]) == 16
+    # the final state, plug inserted, is kept as the Relation policy's goal
+    goal = ds.goal()
+    assert goal["left"].shape == (1, IMAGE, IMAGE, 3)
+    assert np.abs(goal["label"][0, :3]).max() < 0.5e-3
+    assert goal["kind"][0] == KINDS.index("goal")
 
 
 def test_two_workers_give_the_same_dataset(spec, clean, tmp_path):

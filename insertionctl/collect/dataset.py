@@ -10,6 +10,8 @@ Layout (readable with h5py alone, see the README):
     /samples/iteration              (N,) int32           iteration (or unlabeled move) index
     /samples/time                   (N,) float64         s since the iteration's reset
     /samples/grip_drift             (N,) float32         m the plug has slipped in the fingers
+    /goal/...                       (1, ...)             the same columns at L_final (plug inserted):
+                                                         the Relation policy's goal observation
     root attrs                      format, task, spec_hash, spec_json, collection_json, seed,
                                     cameras_json, versions_json, complete, counts_json, ...
 Rows are ordered by family (labeled first), iteration, then time, whatever the worker count.
@@ -44,8 +46,9 @@ class DatasetError(Exception):
     """A file that is not a usable insertionctl dataset; the message names the file and why."""
 
 
-def write_dataset(path: Path, records: list["IterationRecord"], attrs: dict) -> None:
-    """Write all `records` (already in row order) to `path` atomically."""
+def write_dataset(path: Path, records: list["IterationRecord"], attrs: dict, goal: "IterationRecord | None" = None) -> None:
+    """Write all `records` (already in row order) to `path` atomically; `goal`, the final
+    state's record, goes to the `/goal` group with the same columns."""
     import h5py
 
     path = Path(path)
@@ -76,6 +79,10 @@ def write_dataset(path: Path, records: list["IterationRecord"], attrs: dict) -> 
                     for name in COLUMNS:
                         g[name][row:row + r.size] = r.columns[name]
                     row += r.size
+            if goal is not None and goal.size:
+                gg = f.create_group("goal")
+                for name in COLUMNS:
+                    gg.create_dataset(name, data=goal.columns[name])
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -95,6 +102,13 @@ class Dataset:
 
         with h5py.File(self.path, "r") as f:
             return f["samples"][name][...] if self.size else np.zeros((0,))
+
+    def goal(self) -> dict[str, np.ndarray] | None:
+        """The final-state record (`/goal`), or None for a dataset without one."""
+        import h5py
+
+        with h5py.File(self.path, "r") as f:
+            return {k: v[...] for k, v in f["goal"].items()} if "goal" in f else None
 
     def json_attr(self, name: str):
         return json.loads(self.attrs[name])

@@ -20,7 +20,7 @@ import numpy as np
 from insertionctl.collect import shards
 from insertionctl.collect.dataset import FORMAT_VERSION, DatasetError, open_dataset, write_dataset
 from insertionctl.collect.episode import IterationRecord, run_iteration
-from insertionctl.collect.targets import LABELED, UNLABELED, labeled_plan, unlabeled_iterations, unlabeled_plan
+from insertionctl.collect.targets import GOAL, KINDS, LABELED, UNLABELED, goal_plan, labeled_plan, unlabeled_iterations, unlabeled_plan
 from insertionctl.sim.cameras import camera_poses_in_tcp, intrinsics
 from insertionctl.sim.cell import SimCell, SimConfig
 from insertionctl.spec.fingerprint import canonical_json, content_hash, spec_dict, spec_hash
@@ -93,11 +93,11 @@ def _versions() -> dict:
 def _plans(spec: TaskSpec, final, settings: CollectSettings) -> list[tuple[int, int]]:
     jobs = [(LABELED, i) for i in range(settings.iterations)]
     jobs += [(UNLABELED, i) for i in range(unlabeled_iterations(spec, settings.unlabeled))]
-    return jobs
+    return jobs + [(GOAL, 0)]
 
 
 def _plan(spec: TaskSpec, final, seed: int, family: int, index: int):
-    return (labeled_plan if family == LABELED else unlabeled_plan)(spec, final, seed, index)
+    return {LABELED: labeled_plan, UNLABELED: unlabeled_plan, GOAL: goal_plan}[family](spec, final, seed, index)
 
 
 # ------------------------------------------------------------------ worker processes
@@ -147,6 +147,7 @@ def _run_jobs(spec, settings, folder: Path, jobs, progress) -> None:
 def _assemble(spec: TaskSpec, settings: CollectSettings, out: Path, folder: Path, jobs, complete: bool,
               ran: int, started: float) -> CollectSummary:
     records: list[IterationRecord] = []
+    goal = None
     unstable, discarded = [], 0
     left = settings.unlabeled
     for family, index in jobs:
@@ -157,15 +158,16 @@ def _assemble(spec: TaskSpec, settings: CollectSettings, out: Path, folder: Path
             unstable.append({"family": family, "index": index, "reason": r.unstable})
             discarded += r.discarded
             continue
+        if family == GOAL:
+            goal = r
+            continue
         if family == UNLABELED:  # exactly `unlabeled` samples: the last move is cut short
             keep = max(0, min(r.size, left))
             left -= keep
             r.columns = {k: v[:keep] for k, v in r.columns.items()}
         records.append(r)
     kinds = np.concatenate([r.columns["kind"] for r in records]) if records else np.zeros(0, np.uint8)
-    from insertionctl.collect.targets import KINDS
-
-    counts = {name: int(np.sum(kinds == i)) for i, name in enumerate(KINDS)}
+    counts = {name: int(np.sum(kinds == i)) for i, name in enumerate(KINDS[:3])}
     collection = asdict(spec.collection) | {"iterations": settings.iterations, "unlabeled": settings.unlabeled}
     attrs = {
         "task": spec.name,
@@ -186,7 +188,7 @@ def _assemble(spec: TaskSpec, settings: CollectSettings, out: Path, folder: Path
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     path = out / "dataset.h5"
-    write_dataset(path, records, attrs)
+    write_dataset(path, records, attrs, goal)
     return CollectSummary(path, int(len(kinds)), counts, len(unstable), discarded, ran, time.time() - started, complete)
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from insertionctl.collect.episode import IterationRecord
 from insertionctl.files import write_atomic, write_json
 
-FAMILY_NAMES = ("labeled", "unlabeled")
+FAMILY_NAMES = ("labeled", "unlabeled", "goal")
 
 
 class ShardError(Exception):

@@ -23,8 +23,8 @@ import numpy as np
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.spec.task import TaskSpec
 
-KINDS = ("high", "low", "unlabeled")
-LABELED, UNLABELED = 0, 1  # iteration families, each with its own seed stream
+KINDS = ("high", "low", "unlabeled", "goal")
+LABELED, UNLABELED, GOAL = 0, 1, 2  # iteration families, each with its own seed stream
 START_CLEARANCE = 0.003  # a start pose's pin tips are this far above the board (m)
 
 
@@ -92,3 +92,9 @@ def unlabeled_iterations(spec: TaskSpec, samples: int) -> int:
     """How many unlabeled moves give `samples` samples (the last one is cut short)."""
     per = spec.collection.points_per_move
     return -(-samples // per)
+
+
+def goal_plan(spec: TaskSpec, final: Pose, seed: int, index: int = 0) -> IterationPlan:
+    """The final state itself: plug inserted, one record. Its image pair is what the Relation
+    policy is given as the goal (the paper pre-saves one image per camera)."""
+    return IterationPlan(GOAL, index, final, (final,), ("goal",), (1,))
