@@ -294,3 +294,229 @@ def dataset_show(path: Path = typer.Argument(..., help="dataset.h5 or the folder
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_SPEC) from None
     out.print(f"wrote {written}")
+
+
+def _load_recipe_or_exit(recipe: str | None):
+    from insertionctl.learn.recipe import RecipeError, load_recipe, resolve_recipe
+
+    try:
+        return load_recipe(resolve_recipe(recipe))
+    except RecipeError as e:
+        for line in str(e).splitlines():
+            err.print(line, style="red")
+        raise typer.Exit(EXIT_SPEC) from None
+
+
+@app.command()
+def train(
+    task: str = typer.Option(None, "--task", help="Task name or path; a,b,c trains one network on several tasks."),
+    recipe: str = typer.Option(None, "--recipe", help="Recipe name (recipes/NAME.yaml) or path (default: default)."),
+    dataset: list[Path] = typer.Option(None, "--dataset", help="dataset.h5 (or its folder) per task; default runs/TASK/collect."),
+    out_dir: Path = typer.Option(None, "--out", help="Output folder (default runs/TASK/train)."),
+    steps: int = typer.Option(None, "--steps", min=1, help="Override the recipe's optimiser steps."),
+    device: str = typer.Option(None, "--device", help="auto, cpu or cuda (default: the recipe's)."),
+    restart: bool = typer.Option(False, "--restart", help="Ignore an existing checkpoint in the output folder."),
+) -> None:
+    """Train the multi-objective network (contrastive + Delta + Relation) on collected data.
+
+    Resumes from OUT/checkpoint.pt when it was made by the same recipe on the same data."""
+    import dataclasses
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from insertionctl.collect.dataset import DatasetError
+    from insertionctl.learn.checkpoint import CheckpointError
+    from insertionctl.learn.trainer import Trainer, validation_table
+
+    r = _load_recipe_or_exit(recipe)
+    names = [n for n in (task.split(",") if task else list(r.tasks)) if n]
+    if not names:
+        err.print("--task: give a task (or a recipe with `tasks:`)", style="red")
+        raise typer.Exit(EXIT_SPEC)
+    specs = [_load_or_exit(n) for n in names]
+    paths = list(dataset) if dataset else [Path("runs") / s.name / "collect" / "dataset.h5" for s in specs]
+    if len(paths) != len(specs):
+        err.print(f"--dataset: {len(paths)} given for {len(specs)} tasks", style="red")
+        raise typer.Exit(EXIT_SPEC)
+    for s, p in zip(specs, paths):
+        ds = _open_dataset_or_exit(p) if (p.exists() or p.parent.exists()) else None
+        if ds is None:
+            err.print(f"{p}: no dataset; run `insertionctl collect --task {s.name}` first", style="red")
+            raise typer.Exit(EXIT_SPEC)
+        if ds.attrs.get("task") != s.name:
+            err.print(f"{ds.path}: holds task {ds.attrs.get('task')!r}, not {s.name!r}", style="red")
+            raise typer.Exit(EXIT_SPEC)
+    if steps:
+        r = dataclasses.replace(r, train=dataclasses.replace(r.train, steps=steps))
+    out_dir = out_dir or Path("runs") / "+".join(s.name for s in specs) / "train"
+    if restart:
+        (out_dir / "checkpoint.pt").unlink(missing_ok=True)
+    try:
+        trainer = Trainer(r, [ds_path for ds_path in paths], out_dir, device)
+        resumed = trainer.resume()
+    except (CheckpointError, DatasetError, ValueError) as e:
+        err.print(str(e), style="red")
+        raise typer.Exit(EXIT_SPEC) from None
+    t0 = trainer.step
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  TextColumn("{task.fields[losses]}"), console=err, transient=True) as bar:
+        job = bar.add_task(f"train {'+'.join(names)} ({trainer.device.type})", total=r.train.steps, completed=t0, losses="")
+
+        def on_step(row):
+            text = " ".join(f"{k[:5]} {row[k]:.3f}" for k in ("total", "delta", "relation", "contrastive") if k in row)
+            bar.update(job, completed=row["step"], losses=text)
+
+        try:
+            result = trainer.fit(on_step)
+        except KeyboardInterrupt:
+            err.print(f"interrupted at step {trainer.step}: checkpoint saved in {out_dir}; re-run to resume", style="yellow")
+            raise typer.Exit(EXIT_INTERRUPTED) from None
+    note = f"resumed at step {resumed}, " if resumed else ""
+    out.print(f"trained {'+'.join(names)}: {result.steps} steps ({note}{result.steps - t0} this run, {result.seconds:.0f} s) "
+              f"on {trainer.device.type}")
+    if result.validation:
+        out.print(validation_table(result.validation).rstrip())
+    out.print(f"wrote {out_dir}/checkpoint.pt, losses.csv, losses.png, validation.json, validation.md")
+
+
+@app.command("eval")
+def eval_cmd(
+    task: str = typer.Option(..., "--task", help="Task name (tasks/NAME.yaml) or path."),
+    policy: str = typer.Option(None, "--policy", help="oracle, straight, spiral, delta or relation (default: the spec's)."),
+    trials: int = typer.Option(None, "--trials", min=1, help="Consecutive trials (default: the spec's, 200)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the trial targets and the first grasp."),
+    checkpoint: Path = typer.Option(None, "--checkpoint", help="Trained network (default runs/TASK/train/checkpoint.pt)."),
+    out_dir: Path = typer.Option(None, "--out", help="Run folder (default runs/TASK/eval/POLICY)."),
+    record: int = typer.Option(0, "--record", min=0, help="Write GIFs of the first K trials."),
+    regrasp: bool = typer.Option(False, "--regrasp", help="Re-grasp the plug after a failed trial."),
+) -> None:
+    """The paper's test procedure: N consecutive trials of Algorithm 2 from random targets.
+
+    Resumes a run folder that already holds some trials (Ctrl-C keeps the finished ones)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from insertionctl.evaluate.runner import LEARNED, POLICIES, evaluate
+    from insertionctl.learn.checkpoint import CheckpointError
+
+    spec = _load_or_exit(task)
+    policy = policy or spec.execution.policy
+    if policy not in POLICIES:
+        err.print(f"--policy: unknown policy {policy!r} (choose from {', '.join(POLICIES)})", style="red")
+        raise typer.Exit(EXIT_SPEC)
+    trials = trials or spec.evaluation.trials
+    if policy in LEARNED and checkpoint is None:
+        checkpoint = Path("runs") / spec.name / "train" / "checkpoint.pt"
+    if policy not in LEARNED:
+        checkpoint = None
+    out_dir = out_dir or Path("runs") / spec.name / "eval" / policy
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  TextColumn("{task.fields[note]}"), console=err, transient=True) as bar:
+        job = bar.add_task(f"eval {spec.name} {policy}", total=trials, note="")
+        ok = {"n": 0, "s": 0}
+
+        def progress(t):
+            ok["n"] += 1
+            ok["s"] += bool(t.success)
+            bar.update(job, advance=1, note=f"{ok['s']}/{ok['n']} inserted")
+
+        try:
+            s = evaluate(spec, policy, trials, seed, out_dir, checkpoint, record, regrasp, progress)
+        except (CheckpointError, ValueError) as e:
+            err.print(str(e), style="red")
+            raise typer.Exit(EXIT_SPEC) from None
+        except KeyboardInterrupt:
+            err.print(f"interrupted: finished trials kept in {out_dir}/trials.jsonl; re-run to resume", style="yellow")
+            raise typer.Exit(EXIT_INTERRUPTED) from None
+    lo, hi = s["success_ci95"]
+    out.print(f"{spec.name} {policy}: {s['successes']}/{s['trials']} inserted ({100 * s['success_rate']:.1f}%, "
+              f"95% CI {100 * lo:.1f}-{100 * hi:.1f}%), mean time {s['time_mean_s']:.2f} s, "
+              f"peak force mean {s['peak_force_mean_n']:.1f} N max {s['peak_force_max_n']:.1f} N, sim errors {s['errors']}")
+    out.print(f"wrote {out_dir}/trials.jsonl, summary.json, table.md" + (", episodes/*.gif" if record else ""))
+
+
+@app.command()
+def report(
+    runs: list[Path] = typer.Argument(..., help="Eval run folders (or folders holding them)."),
+    out_dir: Path = typer.Option(Path("out/report"), "--out", help="Folder for report.md and report.png."),
+) -> None:
+    """Merge eval runs into one Markdown table and one plot (success and time per task and policy)."""
+    from insertionctl.evaluate.report import load_runs, markdown_table, plot_runs
+    from insertionctl.files import write_atomic
+
+    try:
+        summaries = load_runs(runs)
+    except (FileNotFoundError, ValueError) as e:
+        err.print(str(e), style="red")
+        raise typer.Exit(EXIT_SPEC) from None
+    table = markdown_table(summaries)
+    write_atomic(out_dir / "report.md", table.encode())
+    plot_runs(summaries, out_dir / "report.png")
+    out.print(table.rstrip())
+    out.print(f"wrote {out_dir}/report.md, report.png")
+
+
+@app.command()
+def run(
+    path: str = typer.Argument(None, metavar="[TASK_FILE]", help="Task file (or use --task)."),
+    task: str = typer.Option(None, "--task", help="Task name or path."),
+    recipe: str = typer.Option(None, "--recipe", help="Recipe name or path (default: default)."),
+    out_dir: Path = typer.Option(None, "--out", help="Run folder (default runs/TASK)."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Print the plan only."),
+    force: list[str] = typer.Option(None, "--force", help="Re-run this stage (collect, train, eval) and what follows."),
+) -> None:
+    """Compile spec + recipe into stages (collect -> train -> eval), reuse the up-to-date ones, run the rest."""
+    import contextlib
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.table import Table
+
+    from insertionctl.pipeline import execute, plan
+
+    given = path or task
+    if not given:
+        err.print("give a task file or --task NAME", style="red")
+        raise typer.Exit(EXIT_SPEC)
+    spec = _load_or_exit(given)
+    r = _load_recipe_or_exit(recipe)
+    known = {"collect", "train", "eval"}
+    bad = [f for f in (force or []) if f.split(":")[0] not in known]
+    if bad:
+        err.print(f"--force: unknown stage {bad[0]!r} (collect, train, eval or eval:POLICY)", style="red")
+        raise typer.Exit(EXIT_SPEC)
+    run_dir = out_dir or Path("runs") / spec.name
+    forced = set(force or [])
+    stages = plan(spec, r, run_dir, forced)
+    t = Table(title=f"plan: {spec.name} with recipe {r.name} in {run_dir}")
+    for col in ("stage", "status", "key", "folder"):
+        t.add_column(col)
+    for s in stages:
+        t.add_row(s.name, s.status, s.key, str(s.folder))
+    out.print(t)
+    if dry_run:
+        return
+
+    @contextlib.contextmanager
+    def progress_factory(label, total):
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=err, transient=True) as bar:
+            yield bar, bar.add_task(label, total=total)
+
+    try:
+        rows = execute(spec, r, stages, out, progress_factory)
+    except KeyboardInterrupt:
+        err.print("interrupted: finished stages are kept; re-run the same command to continue", style="yellow")
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    out.print(" | ".join(f"{row['stage']} {row['status']} {row['seconds']:.0f} s" for row in rows))
+    for row in rows:
+        s = row.get("summary")
+        if s is None and row["status"] == "reused":
+            try:
+                s = json.loads((run_dir / "eval" / row["stage"].split(":")[1] / "summary.json").read_text()) \
+                    if row["stage"].startswith("eval:") else None
+            except (OSError, json.JSONDecodeError):
+                s = None
+        if s:
+            lo, hi = s["success_ci95"]
+            out.print(f"{s['task']} {s['policy']}: {s['successes']}/{s['trials']} ({100 * s['success_rate']:.1f}%, "
+                      f"CI {100 * lo:.1f}-{100 * hi:.1f}%), mean time {s['time_mean_s']:.2f} s, "
+                      f"peak force mean {s['peak_force_mean_n']:.1f} N")

@@ -70,9 +70,16 @@ class AugmentConfig:
 
 
 def regression_preset(size: int) -> AugmentConfig:
-    """Delta / Relation losses: resize, mild crop, colour jitter, small shift and turn, erase, random conv."""
+    """Delta / Relation losses: resize, mild crop, colour jitter, small shift, erase, random conv.
+
+    No rotation by default: an image rotation is not a turn of the tool (the cameras look at
+    45 degrees), so it changes the apparent yaw of the hole while the yaw label stays, and the
+    yaw error stayed at the predict-the-mean level with it (measured: 6.2 deg vs 1.6 deg
+    without, 300 steps at 32 px). The crop is kept mild for the same reason: zooming by s
+    scales every apparent offset by s.
+    """
     return AugmentConfig(
-        size=size, crop_scale=(0.8, 1.0), crop_ratio=(0.9, 1.1), translate=0.05, rotate_deg=5.0,
+        size=size, crop_scale=(0.9, 1.0), crop_ratio=(0.95, 1.05), translate=0.03, rotate_deg=0.0,
         brightness=0.3, contrast=0.3, saturation=0.3, channel_gain=0.1,
         erase_prob=0.5, erase_max_area=0.1, random_conv_prob=0.25,
     )

@@ -35,6 +35,9 @@ def _clip(v: np.ndarray, limit: float) -> np.ndarray:
     return v if n <= limit else v * (limit / n)
 
 
+_LOWER = np.tril_indices(6, -1)
+
+
 def pose_error(target: Pose, current: Pose) -> np.ndarray:
     """6-vector: target - current position (m); rotation vector taking current to target (rad), world axes."""
     return pose_error_arrays(target.position, target.rotation, current.position, current.rotation)
@@ -70,6 +73,7 @@ def impedance_torques(kin: Kinematics, q: np.ndarray, dq: np.ndarray, target: Po
     wrench[3:] = gains.rot_stiffness * e[3:] - gains.rot_damping * v[3:]
     tau = jac.T @ wrench + bias
     if target_acceleration is not None and target_acceleration.any():
-        mass = np.triu(mass_upper) + np.triu(mass_upper, 1).T
+        mass = mass_upper.copy()
+        mass[_LOWER] = mass_upper.T[_LOWER]  # crba fills the upper triangle only
         tau += mass @ np.linalg.solve(jac, target_acceleration)
     return tau, Pose(position.copy(), rotation.copy())

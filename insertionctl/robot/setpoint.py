@@ -13,8 +13,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
-from insertionctl.pose import Pose, rotation_from_rotvec
+from insertionctl.pose import Pose
 from insertionctl.robot.impedance import pose_error
 
 
@@ -72,7 +73,7 @@ class SetpointGenerator:
             self.pose = self.goal
         else:
             self.pose = Pose(self.pose.position + self.twist[:3] * dt,
-                             rotation_from_rotvec(self.twist[3:] * dt) @ self.pose.rotation)
+                             pin.exp3(self.twist[3:] * dt) @ self.pose.rotation)
         return self.pose
 
     @property

@@ -327,10 +327,18 @@ class SimCell:
             self._follow_slip()
 
     def _follow_slip(self) -> None:
-        """A plug pushed past the grasp force stays where it was pushed, like a real slip."""
+        """A plug pushed past the grasp force stays where it was pushed, like a real slip.
+
+        Only when the grasp constraint is saturated (its force at the slip force) or the drift
+        is gross: the constraint is slightly soft, and re-anchoring on every 0.2 mm of elastic
+        give ratcheted the plug's yaw in the fingers by 8 degrees over 30 trials in which the
+        grasp force never reached the slip force."""
         rel = self.kin.forward(self._q).inverse() @ self.plug_pose()
         drift = np.linalg.norm(rel.position - self._held.position)
-        if drift > self.cfg.slip_threshold:
+        if drift <= self.cfg.slip_threshold:
+            return
+        force = np.linalg.norm(pb.getConstraintState(self._constraint, physicsClientId=self.client)[:3])
+        if force >= 0.9 * self.spec.grasp.slip_force or drift > 5 * self.cfg.slip_threshold:
             self._attach_plug(rel)
 
     def _enforce_lock_limits(self) -> None:

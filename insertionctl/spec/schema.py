@@ -249,6 +249,7 @@ class ExecutionDoc(_Doc):
     transition_radius_mm: Positive = Field(20.0, description="Algorithm 2 R: transition radius (mm).")
     lowering_rate: Positive = Field(10.0, description="Algorithm 2 Delta_Z: each step lowers by R / Delta_Z.")
     z_final_mm: Positive = Field(0.5, description="Algorithm 2 z_final: finish when z - z_0 is below this (mm).")
+    step_period_s: Positive = Field(0.08, description="Time between residual-policy steps (s); with R / Delta_Z it sets the lowering speed.")
 
 
 class EvaluationDoc(_Doc):

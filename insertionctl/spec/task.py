@@ -172,6 +172,7 @@ class Execution:
     transition_radius: float = 0.020  # R (m)
     lowering_rate: float = 10.0  # Delta_Z: delta_z = R / Delta_Z per step
     z_final: float = 0.0005  # finish when z - z0 below this (m)
+    step_period: float = 0.08  # time between residual steps (s)
 
 
 @dataclass(frozen=True)

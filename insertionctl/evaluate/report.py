@@ -1,0 +1,113 @@
+"""Summaries, Markdown tables and plots of evaluation runs (one run = one task x one policy)."""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from insertionctl.evaluate.metrics import wilson_interval
+from insertionctl.files import write_atomic, write_json
+
+
+def summarize_trials(rows: list[dict]) -> dict:
+    n = len(rows)
+    ok = [r for r in rows if r["success"]]
+    lo, hi = wilson_interval(len(ok), n)
+
+    def stat(values, f):
+        values = [v for v in values if v is not None and np.isfinite(v)]
+        return float(f(values)) if values else float("nan")
+
+    return {
+        "trials": n,
+        "successes": len(ok),
+        "success_rate": len(ok) / n if n else 0.0,
+        "success_ci95": [lo, hi],
+        "time_mean_s": stat([r["time_s"] for r in ok], np.mean),
+        "time_median_s": stat([r["time_s"] for r in ok], np.median),
+        "peak_force_mean_n": stat([r["peak_force_n"] for r in rows], np.mean),
+        "peak_force_median_n": stat([r["peak_force_n"] for r in rows], np.median),
+        "peak_force_max_n": stat([r["peak_force_n"] for r in rows], np.max),
+        "mean_contact_force_n": stat([r["mean_contact_force_n"] for r in rows if r["contact_s"] > 0], np.mean),
+        "contact_mean_s": stat([r["contact_s"] for r in rows], np.mean),
+        "grip_drift_max_mm": stat([r["grip_drift_mm"] for r in rows], np.max),
+        "errors": sum(1 for r in rows if r.get("error")),
+    }
+
+
+def write_summary(out: Path, meta: dict, rows: list[dict]) -> dict:
+    summary = {**meta, **summarize_trials(rows)}
+    write_json(Path(out) / "summary.json", summary)
+    write_atomic(Path(out) / "table.md", markdown_table([summary]).encode())
+    return summary
+
+
+def markdown_table(summaries: list[dict]) -> str:
+    head = ("| task | policy | success | 95% CI | mean time (s) | median time (s) | peak force mean / max (N) | "
+            "contact (s) | sim errors |\n|---|---|---|---|---|---|---|---|---|\n")
+    lines = []
+    for s in sorted(summaries, key=lambda s: (s["task"], s["policy"])):
+        lo, hi = s["success_ci95"]
+        lines.append(f"| {s['task']} | {s['policy']} | {s['successes']}/{s['trials']} ({100 * s['success_rate']:.1f}%) | "
+                     f"{100 * lo:.1f}-{100 * hi:.1f}% | {s['time_mean_s']:.2f} | {s['time_median_s']:.2f} | "
+                     f"{s['peak_force_mean_n']:.1f} / {s['peak_force_max_n']:.1f} | {s['contact_mean_s']:.2f} | {s['errors']} |")
+    return head + "\n".join(lines) + "\n"
+
+
+def load_runs(paths: list[Path]) -> list[dict]:
+    """summary.json of each run folder (or of every run folder below a given folder)."""
+    found = []
+    for p in paths:
+        p = Path(p)
+        files = [p / "summary.json"] if (p / "summary.json").is_file() else sorted(p.rglob("summary.json"))
+        if not files:
+            raise FileNotFoundError(f"{p}: no summary.json (not an eval run folder)")
+        for f in files:
+            try:
+                d = json.loads(f.read_text())
+                if not {"task", "policy", "successes", "trials"} <= set(d):
+                    raise ValueError("missing task/policy/successes/trials")
+            except (json.JSONDecodeError, ValueError) as exc:
+                raise ValueError(f"{f}: not an eval summary ({exc})") from None
+            found.append(d)
+    return found
+
+
+def plot_runs(summaries: list[dict], out: Path) -> Path:
+    """Success rate (with 95% CI) and mean time per task, bars grouped by policy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = sorted({s["task"] for s in summaries})
+    policies = sorted({s["policy"] for s in summaries})
+    width = 0.8 / max(1, len(policies))
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(max(6, 1.6 * len(tasks) * max(1, len(policies)) / 2), 6), sharex=True)
+    x = np.arange(len(tasks))
+    for j, pol in enumerate(policies):
+        by = {s["task"]: s for s in summaries if s["policy"] == pol}
+        rate = [100 * by[t]["success_rate"] if t in by else np.nan for t in tasks]
+        lo = [100 * (by[t]["success_rate"] - by[t]["success_ci95"][0]) if t in by else 0 for t in tasks]
+        hi = [100 * (by[t]["success_ci95"][1] - by[t]["success_rate"]) if t in by else 0 for t in tasks]
+        tm = [by[t]["time_mean_s"] if t in by else np.nan for t in tasks]
+        a1.bar(x + j * width, rate, width, yerr=[lo, hi], capsize=3, label=pol)
+        a2.bar(x + j * width, tm, width, label=pol)
+    a1.set_ylabel("success (%)")
+    a1.set_ylim(0, 105)
+    a1.legend(fontsize=8, ncol=len(policies))
+    a2.set_ylabel("mean time of successes (s)")
+    a2.set_xticks(x + width * (len(policies) - 1) / 2, tasks)
+    for a in (a1, a2):
+        a.grid(axis="y", alpha=0.3)
+    n = sorted({s["trials"] for s in summaries})
+    fig.suptitle(f"trials per bar: {', '.join(map(str, n))}", fontsize=9)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    write_atomic(Path(out), buf.getvalue())
+    return Path(out)

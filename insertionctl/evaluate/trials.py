@@ -1,0 +1,191 @@
+"""The paper's test procedure: N consecutive trials of Algorithm 2 from random targets.
+
+Target T = L_final (as the plug is really held) plus a localization error drawn uniformly
+from B_xy x B_theta x B_z; the pin tips start b_z + 2 mm above the board, +- b_z. The plug is
+not re-seated between trials: each trial starts with the grip the previous one left, so slip
+accumulates as in the paper (`regrasp_on_failure` re-grasps after a failure). Time is counted
+from the moment the residual policy starts at T, as the paper subtracts the reaching time.
+Success: the pin tips end less than `success_tolerance` above full insertion (ground truth).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from insertionctl.pose import Pose, rotation_from_rotvec
+from insertionctl.robot.exceptions import RobotError
+from insertionctl.sim.cell import Grip, SimCell, sample_grip
+from insertionctl.sim.exceptions import SimulationError
+
+CONTACT_FORCE = 1.0  # N: above this the plug is in contact, for contact duration and mean force
+START_CLEARANCE = 0.002  # m: the lowest start has the pin tips this far above the board
+
+
+@dataclass(frozen=True)
+class Trial:
+    trial: int
+    policy: str
+    success: bool
+    time_s: float  # residual policy start to finish (or timeout)
+    steps: int
+    peak_force_n: float
+    mean_contact_force_n: float  # mean |F| while in contact (0 if never)
+    contact_s: float  # time with |F| above CONTACT_FORCE
+    insertion_error_mm: float  # pin tips above full insertion at the end
+    lateral_error_mm: float
+    start_offset_mm: tuple[float, float, float]  # T - true target, x y z
+    start_yaw_deg: float
+    grip_drift_mm: float
+    finished: bool  # Algorithm 2's own finish flag (z < z_final) was reached
+    grip: tuple[float, ...]  # plug-in-TCP grip after the trial: offset x y z (m), angle r p y (rad)
+    error: str = ""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def trial_rng(seed: int, trial: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(7, trial)))
+
+
+def true_target(cell: SimCell) -> Pose:
+    """The TCP pose that inserts the plug as it is really held (the oracle's L_final)."""
+    from insertionctl.policy.oracle import oracle_target
+
+    return oracle_target(cell)
+
+
+def sample_start(cell: SimCell, rng: np.random.Generator) -> tuple[Pose, np.ndarray, float]:
+    """T: L_final raised to the start height, plus the uniform localization error."""
+    ev = cell.spec.evaluation
+    final = cell.final_pose
+    dxy = rng.uniform(-ev.b_xy, ev.b_xy, 2)
+    dyaw = rng.uniform(-ev.b_theta, ev.b_theta)
+    dz = rng.uniform(-ev.b_z, ev.b_z)
+    height = cell.spec.socket.insertion_depth + START_CLEARANCE + ev.b_z + dz
+    rot = rotation_from_rotvec([0.0, 0.0, dyaw]) @ final.rotation
+    return Pose(final.position + np.r_[dxy, height], rot), np.r_[dxy, height], float(dyaw)
+
+
+def grip_of(cell: SimCell) -> Grip:
+    """The grip as the plug now sits in the fingers: inverts `spec.frames.plug_in_tcp`,
+    which is TOOL_DOWN * R(angle) * translate(-offset)."""
+    from insertionctl.spec.frames import TOOL_DOWN
+
+    rel = cell.pose().inverse() @ cell.plug_pose()  # plug in TCP
+    r = TOOL_DOWN.rotation.T @ rel.rotation  # R(angle) = Rz(yaw) Ry(pitch) Rx(roll)
+    angle = (math.atan2(r[2, 1], r[2, 2]), -math.asin(max(-1.0, min(1.0, r[2, 0]))), math.atan2(r[1, 0], r[0, 0]))
+    offset = -rel.rotation.T @ rel.position
+    return Grip(tuple(float(v) for v in offset), tuple(float(a) for a in angle))
+
+
+def run_trial(cell: SimCell, policy, trial: int, seed: int, grip: Grip, recorder=None) -> Trial:
+    spec = cell.spec
+    ex, ev = spec.execution, spec.evaluation
+    rng = trial_rng(seed, trial)
+    forces: list[float] = []
+    start_time = 0.0
+    steps = 0
+    finished = False
+    offset, yaw = np.zeros(3), 0.0
+    try:
+        cell.reset(cell.approach_pose(0.05), grip)
+        start, offset, yaw = sample_start(cell, rng)
+        offset = start.position - true_target(cell).position
+        cell.reset(start, grip)
+        policy.start(cell, start)
+        start_time = cell.time
+        z0 = cell.final_pose.position[2]
+        while cell.time - start_time < ev.timeout:
+            obs = cell.observe(images=policy.needs_images)
+            if obs.pose.position[2] - z0 < ex.z_final:
+                finished = True
+                break
+            cell.command(policy.next_point(cell, obs))
+            n = max(1, int(round(ex.step_period / cell.cfg.dt / cell.cfg.control_period)))
+            for _ in range(n):  # sample the wrist force at the control rate while moving
+                cell.advance(cell.cfg.dt * cell.cfg.control_period)
+                forces.append(float(np.linalg.norm(cell.wrench().force)))
+            steps += 1
+            if recorder is not None:
+                recorder.capture()
+        err = cell.insertion_error()
+        f = np.array(forces) if forces else np.zeros(1)
+        contact = f > CONTACT_FORCE
+        tick = cell.cfg.dt * cell.cfg.control_period
+        return Trial(trial, policy.name, bool(err < ev.success_tolerance), cell.time - start_time, steps, float(f.max()),
+                     float(f[contact].mean()) if contact.any() else 0.0, float(contact.sum() * tick), err * 1e3,
+                     cell.lateral_error() * 1e3, tuple(float(v) * 1e3 for v in offset), math.degrees(yaw),
+                     cell.grip_drift() * 1e3, finished, _grip_tuple(grip_of(cell)))
+    except (SimulationError, RobotError) as exc:
+        return Trial(trial, policy.name, False, cell.time - start_time, steps, float(max(forces, default=0.0)), 0.0, 0.0,
+                     float("nan"), float("nan"), tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),
+                     False, _grip_tuple(grip), f"{type(exc).__name__}: {exc}")
+
+
+def _grip_tuple(g: Grip) -> tuple[float, ...]:
+    return tuple(float(v) for v in (*g.offset, *g.angle))
+
+
+def _grip_from(t) -> Grip:
+    return Grip(tuple(t[:3]), tuple(t[3:]))
+
+
+def read_trials(path: Path) -> list[dict]:
+    """Trials already in a JSONL file; a torn last line (killed mid-write) is ignored."""
+    if not path.exists():
+        return []
+    rows = []
+    for line in path.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            break
+    return rows
+
+
+def append_trial(path: Path, row: dict) -> None:
+    import os
+
+    with open(path, "a", encoding="utf-8") as f:
+        f.write(json.dumps(row) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def run_trials(cell: SimCell, policy, trials: int, seed: int, out: Path | None, regrasp_on_failure: bool = False,
+               progress=None, record: int = 0) -> list[dict]:
+    """`trials` consecutive trials, appended to `out/trials.jsonl` as they finish; an existing
+    file is resumed (the grip continues from its last trial). The first `record` trials are
+    written as GIFs to `out/episodes/`."""
+    path = None if out is None else Path(out) / "trials.jsonl"
+    rows = read_trials(path) if path is not None else []
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("".join(json.dumps(r) + "\n" for r in rows))  # drop a torn tail
+    grip = _grip_from(rows[-1]["grip"]) if rows else sample_grip(cell.spec, trial_rng(seed, 1_000_000))
+    for i in range(len(rows), trials):
+        recorder = None
+        if i < record and out is not None and cell.renderer is not None:
+            from insertionctl.evaluate.recording import EpisodeRecorder
+
+            recorder = EpisodeRecorder(cell)
+        t = run_trial(cell, policy, i, seed, grip, recorder)
+        if recorder is not None:
+            recorder.save(Path(out) / "episodes" / f"trial_{i:03d}_{'ok' if t.success else 'fail'}.gif",
+                          cell.spec.execution.step_period)
+        row = t.as_dict()
+        rows.append(row)
+        if path is not None:
+            append_trial(path, row)
+        grip = _grip_from(t.grip)
+        if regrasp_on_failure and not t.success:
+            grip = sample_grip(cell.spec, trial_rng(seed, 10_000 + i))
+        if progress is not None:
+            progress(t)
+    return rows[:trials]

@@ -1,0 +1,187 @@
+"""Recipes: training and experiment settings in YAML (`recipes/*.yaml`), validated like task files.
+
+A recipe is independent of the task: the same `default.yaml` trains any connector. Units at
+the YAML boundary follow the task files (`_mm`, `_deg`, `_s`); these settings are mostly
+unitless (steps, rates, weights).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+RECIPES_DIR = Path(__file__).resolve().parents[2] / "recipes"
+
+
+class RecipeError(Exception):
+    """One line per problem: `file: field.path: reason`."""
+
+
+class _Doc(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class LossWeightsDoc(_Doc):
+    contrastive: float = Field(1.0, ge=0, description="Weight of the InfoNCE term (0 switches it off).")
+    delta: float = Field(1.0, ge=0, description="Weight of the Delta regression term.")
+    relation: float = Field(1.0, ge=0, description="Weight of the Relation regression term.")
+
+
+class AugmentDoc(_Doc):
+    regression: float = Field(1.0, ge=0, le=2, description="Strength of the Delta/Relation augmentations (0 = off, 1 = preset).")
+    contrastive: float = Field(1.0, ge=0, le=2, description="Strength of the contrastive augmentations (0 = off, 1 = preset).")
+
+
+class TrainDoc(_Doc):
+    image_size: int = Field(64, ge=16, le=512, description="Network input size (px).")
+    batch_size: int = Field(64, ge=2, le=4096, description="Samples per step; every sample of a batch shares one augmentation.")
+    steps: int = Field(600, ge=1, description="Optimiser steps.")
+    lr: float = Field(5e-4, gt=0, description="AdamW learning rate (cosine decay to 5% over the steps).")
+    weight_decay: float = Field(1e-4, ge=0, description="AdamW weight decay.")
+    warmup_steps: int = Field(20, ge=0, description="Linear learning-rate warm-up.")
+    seed: int = Field(0, description="Seed of batches, augmentations and initialisation.")
+    val_fraction: float = Field(0.1, ge=0, lt=1, description="Share of labeled iterations held out for validation.")
+    eval_every: int = Field(100, ge=1, description="Validate and checkpoint every this many steps.")
+    goal_pair_fraction: float = Field(0.3, ge=0, le=1, description="Share of relation pairs whose second member is the goal (final-state) observation.")
+    momentum: float = Field(0.999, ge=0, le=1, description="Polyak momentum m of the contrastive key encoder.")
+    loss_weights: LossWeightsDoc = Field(default_factory=LossWeightsDoc)
+    augment: AugmentDoc = Field(default_factory=AugmentDoc)
+    cache_mb: int = Field(2048, ge=0, description="Images up to this size are held in memory; beyond, batches are read from disk.")
+    device: Literal["auto", "cpu", "cuda"] = Field("auto", description="auto: CUDA when present.")
+    threads: int = Field(0, ge=0, description="CPU threads for torch (0: all cores).")
+
+
+class CollectDoc(_Doc):
+    iterations: int | None = Field(None, ge=1, description="Algorithm 1 iterations (default: the task's).")
+    unlabeled: int | None = Field(None, ge=0, description="Unlabeled samples (default: the task's).")
+    workers: int = Field(2, ge=1, description="Collection worker processes.")
+    image_size: int = Field(64, ge=16, le=512, description="Wrist camera resolution (px).")
+
+
+class EvalDoc(_Doc):
+    policies: list[Literal["default", "oracle", "straight", "spiral", "delta", "relation"]] = Field(
+        default_factory=lambda: ["default"], description="Policies `run` evaluates; default = the task's execution.policy.")
+    trials: int = Field(50, ge=1, description="Trials per policy in `run`.")
+    seed: int = Field(0, description="Seed of the trial targets.")
+    record: int = Field(2, ge=0, description="GIFs of the first K trials.")
+
+
+class RecipeDoc(_Doc):
+    name: str
+    description: str = ""
+    tasks: list[str] = Field(default_factory=list, description="Train one network on these tasks (default: the task given).")
+    train: TrainDoc = Field(default_factory=TrainDoc)
+    collect: CollectDoc = Field(default_factory=CollectDoc)
+    eval: EvalDoc = Field(default_factory=EvalDoc)
+
+
+@dataclass(frozen=True)
+class EvalPlan:
+    policies: tuple[str, ...] = ("default",)
+    trials: int = 50
+    seed: int = 0
+    record: int = 2
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    contrastive: float = 1.0
+    delta: float = 1.0
+    relation: float = 1.0
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    image_size: int = 64
+    batch_size: int = 64
+    steps: int = 600
+    lr: float = 5e-4
+    weight_decay: float = 1e-4
+    warmup_steps: int = 20
+    seed: int = 0
+    val_fraction: float = 0.1
+    eval_every: int = 100
+    goal_pair_fraction: float = 0.3
+    momentum: float = 0.999
+    loss_weights: LossWeights = field(default_factory=LossWeights)
+    augment_regression: float = 1.0
+    augment_contrastive: float = 1.0
+    cache_mb: int = 2048
+    device: str = "auto"
+    threads: int = 0
+
+
+@dataclass(frozen=True)
+class CollectPlan:
+    iterations: int | None = None
+    unlabeled: int | None = None
+    workers: int = 2
+    image_size: int = 64
+
+
+@dataclass(frozen=True)
+class Recipe:
+    name: str
+    description: str = ""
+    tasks: tuple[str, ...] = ()
+    train: TrainSettings = field(default_factory=TrainSettings)
+    collect: CollectPlan = field(default_factory=CollectPlan)
+    eval: EvalPlan = field(default_factory=EvalPlan)
+    source: str = ""
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("source")
+        return d
+
+
+def resolve_recipe(name_or_path: str | Path | None) -> Path:
+    if name_or_path is None:
+        name_or_path = "default"
+    given = Path(name_or_path)
+    if given.is_file():
+        return given
+    for folder in (Path.cwd() / "recipes", RECIPES_DIR):
+        candidate = folder / f"{name_or_path}.yaml"
+        if candidate.is_file():
+            return candidate
+    names = ", ".join(sorted(p.stem for p in RECIPES_DIR.glob("*.yaml"))) or "none"
+    raise RecipeError(f"{name_or_path}: no recipe file or shipped recipe of that name (available: {names})")
+
+
+def load_recipe(path: str | Path) -> Recipe:
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise RecipeError(f"{path}: cannot read ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f":{mark.line + 1}" if mark else ""
+        raise RecipeError(f"{path}{where}: not valid YAML ({getattr(exc, 'problem', exc)})") from None
+    if not isinstance(data, dict):
+        raise RecipeError(f"{path}: a recipe is a mapping of keys to values")
+    try:
+        doc = RecipeDoc.model_validate(data)
+    except ValidationError as exc:
+        lines = []
+        for e in exc.errors():
+            loc = ".".join(str(p) for p in e["loc"])
+            msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
+            lines.append(f"{path}: {loc}: {msg}")
+        raise RecipeError("\n".join(lines)) from None
+    t = doc.train
+    train = TrainSettings(
+        t.image_size, t.batch_size, t.steps, t.lr, t.weight_decay, t.warmup_steps, t.seed, t.val_fraction,
+        t.eval_every, t.goal_pair_fraction, t.momentum,
+        LossWeights(t.loss_weights.contrastive, t.loss_weights.delta, t.loss_weights.relation),
+        t.augment.regression, t.augment.contrastive, t.cache_mb, t.device, t.threads)
+    c = doc.collect
+    v = doc.eval
+    return Recipe(doc.name, doc.description, tuple(doc.tasks), train,
+                  CollectPlan(c.iterations, c.unlabeled, c.workers, c.image_size),
+                  EvalPlan(tuple(v.policies), v.trials, v.seed, v.record), str(path))

@@ -1,0 +1,128 @@
+"""`insertionctl run`: compile a task spec and a recipe into stages, and run the stale ones.
+
+Stages: collect -> train -> eval (one per policy). A stage's key is the content hash of what
+it depends on: the resolved spec, its own settings from the recipe, and the keys of the
+stages it reads. A finished stage writes `stage.json` with its key last, atomically; a stage
+whose folder holds a `stage.json` with the same key is reused, any other is (re-)run. The
+stage folder also gets the resolved spec and recipe beside its output.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from insertionctl.files import write_json
+from insertionctl.learn.recipe import Recipe
+from insertionctl.spec.fingerprint import content_hash, spec_dict, spec_hash
+from insertionctl.spec.task import TaskSpec
+
+
+@dataclass
+class Stage:
+    name: str  # collect, train, eval:delta, ...
+    folder: Path
+    settings: dict
+    needs: list[str] = field(default_factory=list)
+    key: str = ""
+    status: str = ""  # reuse | run | stale | forced
+
+    def done_key(self) -> str | None:
+        try:
+            return json.loads((self.folder / "stage.json").read_text()).get("key")
+        except (OSError, json.JSONDecodeError):
+            return None
+
+
+def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozenset()) -> list[Stage]:
+    c = recipe.collect
+    iterations = c.iterations or spec.collection.iterations
+    unlabeled = spec.collection.unlabeled if c.unlabeled is None else c.unlabeled
+    stages = [Stage("collect", run_dir / "collect", {"iterations": iterations, "unlabeled": unlabeled,
+                                                       "image_size": c.image_size, "seed": recipe.train.seed}),
+              Stage("train", run_dir / "train", {"train": asdict(recipe.train)}, ["collect"])]
+    for p in recipe.eval.policies:
+        policy = spec.execution.policy if p == "default" else p
+        if any(s.name == f"eval:{policy}" for s in stages):
+            continue
+        needs = ["train"] if policy in ("delta", "relation") else []
+        stages.append(Stage(f"eval:{policy}", run_dir / "eval" / policy,
+                            {"policy": policy, "trials": recipe.eval.trials, "seed": recipe.eval.seed,
+                             "record": recipe.eval.record}, needs))
+    keys: dict[str, str] = {}
+    stale: set[str] = set()
+    for s in stages:
+        settings = dict(s.settings)
+        for k in ("workers",):
+            settings.pop(k, None)
+        train_settings = settings.get("train")
+        if train_settings:  # how a stage runs (threads, device) does not change what it makes
+            settings["train"] = {k: v for k, v in train_settings.items() if k not in ("device", "threads", "cache_mb")}
+        s.key = content_hash({"spec": spec_hash(spec), "stage": s.name, "settings": settings,
+                              "needs": [keys[n] for n in s.needs]})
+        keys[s.name] = s.key
+        upstream = any(n in stale for n in s.needs)
+        if s.name in force or s.name.split(":")[0] in force:
+            s.status = "forced"
+        elif upstream or s.done_key() != s.key:
+            s.status = "stale" if s.done_key() else "run"
+        else:
+            s.status = "reuse"
+        if s.status != "reuse":
+            stale.add(s.name)
+    return stages
+
+
+def _mark_done(stage: Stage, spec: TaskSpec, recipe: Recipe, started: float, extra: dict) -> None:
+    write_json(stage.folder / "resolved_spec.json", spec_dict(spec))
+    write_json(stage.folder / "recipe.json", recipe.as_dict())
+    write_json(stage.folder / "stage.json", {"stage": stage.name, "settings": stage.settings, "seconds": time.time() - started,
+                                              **extra, "key": stage.key})
+
+
+def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progress_factory) -> list[dict]:
+    """Run every stage not marked reuse, in order. Returns one row per stage for the report."""
+    from insertionctl.collect.runner import CollectSettings, collect
+    from insertionctl.evaluate.runner import evaluate
+    from insertionctl.learn.trainer import Trainer
+    from insertionctl.sim.cameras import CameraConfig
+    from insertionctl.sim.cell import SimConfig
+
+    rows = []
+    by = {s.name: s for s in stages}
+    for s in stages:
+        started = time.time()
+        if s.status == "reuse":
+            rows.append({"stage": s.name, "status": "reused", "seconds": 0.0})
+            continue
+        # a re-run stage starts from scratch: its old journal belongs to other inputs
+        import shutil
+
+        if s.folder.exists():
+            shutil.rmtree(s.folder)
+        extra: dict = {}
+        if s.name == "collect":
+            cs = CollectSettings(s.settings["iterations"], s.settings["unlabeled"], s.settings["seed"],
+                                 recipe.collect.workers, SimConfig(cameras=CameraConfig(size=s.settings["image_size"])))
+            with progress_factory(f"collect {spec.name}", None) as (bar, job):
+                summary = collect(spec, s.folder, cs, on_start=lambda todo, total: bar.update(job, total=todo),
+                                  on_progress=lambda *a: bar.advance(job))
+            extra = {"samples": summary.samples, "unstable": summary.unstable}
+        elif s.name == "train":
+            trainer = Trainer(recipe, [by["collect"].folder / "dataset.h5"], s.folder)
+            with progress_factory(f"train {spec.name}", recipe.train.steps) as (bar, job):
+                result = trainer.fit(lambda row: bar.update(job, completed=row["step"]))
+            extra = {"validation": result.validation}
+        else:
+            policy = s.settings["policy"]
+            ck = by["train"].folder / "checkpoint.pt" if "train" in s.needs else None
+            with progress_factory(f"eval {spec.name} {policy}", s.settings["trials"]) as (bar, job):
+                summary = evaluate(spec, policy, s.settings["trials"], s.settings["seed"], s.folder, ck,
+                                   s.settings["record"], progress=lambda t: bar.advance(job))
+            extra = {"summary": summary}
+        _mark_done(s, spec, recipe, started, extra)
+        rows.append({"stage": s.name, "status": "ran", "seconds": time.time() - started, **extra})
+        console.print(f"{s.name}: done in {time.time() - started:.0f} s")
+    return rows

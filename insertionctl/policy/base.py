@@ -1,0 +1,53 @@
+"""What a policy is to the trial runner: given the observation, the next point to move to.
+
+`ResidualPolicy` is Algorithm 2's residual step for any corrector (a function from the
+observation to a 6-D correction Delta): NextPoint = Current + Delta + delta_z, where the z of
+Delta is dropped (z is lowered independently by R / Delta_Z per step).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Protocol
+
+import numpy as np
+
+from insertionctl.correction import apply_correction
+from insertionctl.pose import Pose
+from insertionctl.robot.interface import Observation
+
+Corrector = Callable[[Observation], np.ndarray]
+
+
+class Policy(Protocol):
+    name: str
+    needs_images: bool
+
+    def start(self, cell, target: Pose) -> None:
+        """A new trial begins at `target` (T)."""
+
+    def next_point(self, cell, obs: Observation) -> Pose:
+        """Where to move next, from the current observation."""
+
+
+class ResidualPolicy:
+    """Algorithm 2 around a corrector: Delta with its z dropped, then lowered by R / Delta_Z."""
+
+    def __init__(self, name: str, corrector: Corrector, lowering_step: float, needs_images: bool = True):
+        self.name = name
+        self.corrector = corrector
+        self.lowering_step = lowering_step  # m per step
+        self.needs_images = needs_images
+
+    def start(self, cell, target: Pose) -> None:
+        # the table height is prior knowledge: never command more than z_final below z0, so
+        # the last step presses with K * z_final instead of driving the pins into the floor
+        self.z_floor = cell.final_pose.position[2] - cell.spec.execution.z_final
+
+    def next_point(self, cell, obs: Observation) -> Pose:
+        delta = np.array(self.corrector(obs), dtype=float)
+        # z is controlled independently of the network: lowered by R / Delta_Z per step, and
+        # by at most 60% of what is left above the floor, so the pins settle on the hole's
+        # bottom instead of hitting it at full speed (measured: a 19 N spike otherwise)
+        left = obs.pose.position[2] - self.z_floor
+        delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
+        return apply_correction(obs.pose, delta)

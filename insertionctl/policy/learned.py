@@ -1,0 +1,66 @@
+"""The learned residual policies: Delta (one observation) and Relation (observation vs goal)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from insertionctl.learn.augment import resize
+from insertionctl.learn.checkpoint import load_checkpoint
+from insertionctl.learn.data import Normalization, stack_images
+from insertionctl.learn.model import InsertionNet, ModelConfig
+from insertionctl.robot.interface import Observation
+
+
+class LearnedModel:
+    """A trained network on CPU (or `device`), ready for batch-1 inference."""
+
+    def __init__(self, checkpoint: Path, device: str = "cpu", threads: int = 1):
+        # one thread: batch-1 inference gains little from more (measured p50 7.3 ms on 1 vs
+        # 4.8 ms on 2 at 64 px), and an OpenMP pool spinning beside the simulator, or beside a
+        # second evaluation, slowed trials more than tenfold
+        if device == "cpu" and threads:
+            torch.set_num_threads(threads)
+        ck = load_checkpoint(checkpoint, map_location=device)
+        self.checkpoint = ck
+        self.device = torch.device(device)
+        self.cfg = ModelConfig(**ck["model_config"])
+        self.model = InsertionNet(self.cfg).to(self.device)
+        self.model.load_state_dict(ck["model"])
+        self.model.eval()
+        self.norm = Normalization.from_dict(ck["normalization"])
+        self.camera = ck.get("camera", {})
+        self.tasks = [d["task"] for d in ck["datasets"]]
+
+    def _inputs(self, obs: Observation) -> tuple[torch.Tensor, torch.Tensor]:
+        images = stack_images(obs.left[None], obs.right[None]).to(self.device)
+        wrench = torch.tensor(np.r_[obs.wrench.force, obs.wrench.moment][None], dtype=torch.float32, device=self.device)
+        return resize(images, self.cfg.image_size), wrench
+
+    @torch.inference_mode()
+    def features(self, obs: Observation) -> torch.Tensor:
+        return self.model.features(*self._inputs(obs))
+
+    @torch.inference_mode()
+    def delta(self, obs: Observation) -> np.ndarray:
+        """The correction Delta (m, rad) predicted from one observation."""
+        out = self.model.delta_head(self.features(obs))[0].cpu().numpy()
+        return self.norm.denormalise(out)
+
+    @torch.inference_mode()
+    def relation(self, obs: Observation, goal_features: torch.Tensor) -> np.ndarray:
+        """Delta_obs - Delta_goal (m, rad): with the goal at L_final, the correction itself."""
+        f = self.features(obs)
+        out = self.model.relation_from_features(f, goal_features)[0].cpu().numpy()
+        return out * self.norm.std
+
+
+def delta_corrector(model: LearnedModel):
+    return model.delta
+
+
+def relation_corrector(model: LearnedModel, goal: Observation):
+    goal_features = model.features(goal)
+    return lambda obs: model.relation(obs, goal_features)

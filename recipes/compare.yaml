@@ -1,0 +1,19 @@
+# The default training, evaluated against the classical baselines on the same trial seeds:
+# `insertionctl run --task usb --recipe compare`. Collect and train stages are the default
+# recipe's (same keys), so a run folder made with `default` is reused.
+name: compare
+description: >
+  Default collection and training; 100 trials each of the Delta policy, straight descent,
+  force-guided spiral search and the oracle.
+train:
+  image_size: 64
+  batch_size: 64
+  steps: 600
+  lr: 5.0e-4
+  eval_every: 100
+collect:
+  workers: 2
+eval:
+  policies: [delta, straight, spiral, oracle]
+  trials: 100
+  record: 2

@@ -1,0 +1,166 @@
+"""Evaluation: the trial protocol, baselines, resume, reports, and the `run` pipeline."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from insertionctl.evaluate.report import load_runs
+from insertionctl.evaluate.runner import evaluate
+from insertionctl.evaluate.trials import grip_of, read_trials, sample_start
+from insertionctl.learn.recipe import load_recipe
+from insertionctl.pipeline import plan
+from insertionctl.sim.cell import SimCell, sample_grip
+from insertionctl.sim.exceptions import SimulationUnstable
+from insertionctl.spec import load_task, resolve_task
+
+CLI = [sys.executable, "-m", "insertionctl"]
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_task(resolve_task("square_peg"))
+
+
+def test_start_targets_follow_the_localization_error(spec):
+    ev = spec.evaluation
+    with SimCell(spec, cameras=False) as cell:
+        rng = np.random.default_rng(0)
+        starts = [sample_start(cell, rng) for _ in range(400)]
+    off = np.array([s[1] for s in starts])
+    yaw = np.array([s[2] for s in starts])
+    assert np.abs(off[:, :2]).max() <= ev.b_xy and np.abs(off[:, :2]).max() > 0.9 * ev.b_xy
+    assert np.abs(yaw).max() <= ev.b_theta and np.abs(yaw).max() > 0.9 * ev.b_theta
+    # uniform, not normal: a quarter of the draws in each quarter of the range
+    counts = np.histogram(off[:, 0], bins=4, range=(-ev.b_xy, ev.b_xy))[0]
+    assert np.all(np.abs(counts / len(off) - 0.25) < 0.07)
+    # the pin tips always start above the board
+    assert off[:, 2].min() > spec.socket.insertion_depth
+
+
+def test_grip_of_inverts_the_grasp(spec):
+    with SimCell(spec, cameras=False) as cell:
+        for k in range(5):
+            g = sample_grip(spec, np.random.default_rng(k))
+            cell.reset(cell.approach_pose(0.03), g)
+            back = grip_of(cell)
+            assert np.allclose(back.offset, g.offset, atol=1e-5) and np.allclose(back.angle, g.angle, atol=1e-4)
+
+
+def test_oracle_inserts_with_minimal_contact_straight_does_not(spec, tmp_path):
+    oracle = evaluate(spec, "oracle", 4, 0, tmp_path / "oracle")
+    assert oracle["successes"] == 4 and oracle["peak_force_max_n"] < 5.0
+    straight = evaluate(spec, "straight", 4, 0, tmp_path / "straight")
+    # +-5 mm / +-5 deg against a 0.5 mm clearance: straight down lands on the board
+    assert straight["successes"] <= 1 and straight["peak_force_mean_n"] > 2.0
+    rows = read_trials(tmp_path / "straight" / "trials.jsonl")
+    assert len(rows) == 4 and all(r["time_s"] >= spec.evaluation.timeout - 0.1 for r in rows if not r["success"])
+    # the same seeds give both policies the same start targets
+    a = read_trials(tmp_path / "oracle" / "trials.jsonl")
+    assert [r["start_offset_mm"][:2] for r in a] != [] and \
+        np.allclose([r["start_yaw_deg"] for r in a], [r["start_yaw_deg"] for r in rows])
+
+
+def test_resume_continues_the_same_sequence(spec, tmp_path):
+    whole = evaluate(spec, "oracle", 4, 5, tmp_path / "whole")
+    evaluate(spec, "oracle", 2, 5, tmp_path / "part")
+    path = tmp_path / "part" / "trials.jsonl"
+    path.write_text(path.read_text() + '{"trial": 2, "succ')  # killed in the middle of a line
+    resumed = evaluate(spec, "oracle", 4, 5, tmp_path / "part")
+    a, b = read_trials(tmp_path / "whole" / "trials.jsonl"), read_trials(path)
+    assert len(b) == 4 and resumed["trials"] == whole["trials"] == 4
+    for ra, rb in zip(a, b):
+        assert ra["start_offset_mm"] == rb["start_offset_mm"] and ra["grip"] == rb["grip"]
+    # consecutive trials: each starts with the grip the previous one left
+    assert a[1]["grip"] != a[0]["grip"] or a[0]["grip_drift_mm"] < 1e-3
+
+
+def test_a_failing_trial_is_recorded_and_the_run_goes_on(spec, tmp_path, monkeypatch):
+    original = SimCell.advance
+    calls = {"n": 0}
+
+    def flaky(self, duration):
+        calls["n"] += 1
+        if calls["n"] == 30:
+            raise SimulationUnstable("injected")
+        return original(self, duration)
+
+    monkeypatch.setattr(SimCell, "advance", flaky)
+    s = evaluate(spec, "oracle", 3, 0, tmp_path)
+    rows = read_trials(tmp_path / "trials.jsonl")
+    assert s["errors"] == 1 and len(rows) == 3
+    bad = [r for r in rows if r["error"]]
+    assert bad[0]["error"].startswith("SimulationUnstable") and not bad[0]["success"]
+
+
+def test_report_merges_runs_and_rejects_other_folders(spec, tmp_path):
+    for policy in ("oracle", "spiral"):
+        evaluate(spec, policy, 2, 0, tmp_path / "runs" / policy)
+    r = subprocess.run(CLI + ["report", str(tmp_path / "runs"), "--out", str(tmp_path / "rep")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    table = (tmp_path / "rep" / "report.md").read_text()
+    assert "| square_peg | oracle |" in table and "| square_peg | spiral |" in table
+    assert (tmp_path / "rep" / "report.png").stat().st_size > 2000
+    assert len(load_runs([tmp_path / "runs"])) == 2
+    (tmp_path / "empty").mkdir()
+    bad = subprocess.run(CLI + ["report", str(tmp_path / "empty")], capture_output=True, text=True)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+# ------------------------------------------------------------------ the run pipeline
+TINY = """\
+name: tiny
+train: {image_size: 32, batch_size: 16, steps: 12, eval_every: 12, threads: 2}
+collect: {iterations: 6, unlabeled: 10, workers: 1, image_size: 32}
+eval: {policies: [default, oracle], trials: 2, record: 1}
+"""
+
+
+def test_plan_reuses_up_to_date_stages_and_reruns_stale_ones(spec, tmp_path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY)
+    recipe = load_recipe(path)
+    stages = plan(spec, recipe, tmp_path / "run")
+    assert [s.name for s in stages] == ["collect", "train", "eval:delta", "eval:oracle"]
+    assert all(s.status == "run" for s in stages)
+    for s in stages:  # pretend every stage finished
+        s.folder.mkdir(parents=True)
+        (s.folder / "stage.json").write_text(json.dumps({"key": s.key}))
+    assert all(s.status == "reuse" for s in plan(spec, recipe, tmp_path / "run"))
+    path.write_text(TINY.replace("steps: 12", "steps: 13"))
+    status = {s.name: s.status for s in plan(spec, load_recipe(path), tmp_path / "run")}
+    assert status == {"collect": "reuse", "train": "stale", "eval:delta": "stale", "eval:oracle": "reuse"}
+    forced = {s.name: s.status for s in plan(spec, recipe, tmp_path / "run", {"collect"})}
+    assert forced["collect"] == "forced" and forced["train"] == "stale" and forced["eval:oracle"] == "reuse"
+
+
+def test_run_end_to_end_then_reuse(tmp_path):
+    (tmp_path / "tiny.yaml").write_text(TINY)
+    cmd = CLI + ["run", "tasks/square_peg.yaml", "--recipe", str(tmp_path / "tiny.yaml"), "--out", str(tmp_path / "run")]
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=root)
+    assert r.returncode == 0, r.stderr[-2000:]
+    run = tmp_path / "run"
+    for stage in ("collect", "train", "eval/delta", "eval/oracle"):
+        done = json.loads((run / stage / "stage.json").read_text())
+        assert done["key"] and (run / stage / "resolved_spec.json").exists() and (run / stage / "recipe.json").exists()
+    assert (run / "collect" / "dataset.h5").exists() and (run / "train" / "checkpoint.pt").exists()
+    delta = json.loads((run / "eval" / "delta" / "summary.json").read_text())
+    assert delta["trials"] == 2 and delta["policy"] == "delta" and delta["errors"] == 0
+    assert list((run / "eval" / "delta" / "episodes").glob("*.gif"))
+    oracle = json.loads((run / "eval" / "oracle" / "summary.json").read_text())
+    assert oracle["successes"] == 2
+    again = subprocess.run(cmd, capture_output=True, text=True, cwd=root)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert all(f"{name} reused" in again.stdout for name in ("collect", "train", "eval:delta", "eval:oracle"))
+    forced = subprocess.run(cmd + ["--force", "eval:oracle", "--dry-run"], capture_output=True, text=True, cwd=root)
+    status = {line.split("│")[1].strip(): line.split("│")[2].strip() for line in forced.stdout.splitlines()
+              if line.startswith("│")}
+    assert status == {"collect": "reuse", "train": "reuse", "eval:delta": "reuse", "eval:oracle": "forced"}
+    assert not math.isnan(delta["peak_force_mean_n"])

@@ -1,0 +1,157 @@
+"""Training: recipes, checkpoints, relation pairs, resume, and a real end-to-end learning run."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from insertionctl.collect.runner import CollectSettings, collect
+from insertionctl.learn.checkpoint import CheckpointError, load_checkpoint
+from insertionctl.learn.recipe import RecipeError, load_recipe, resolve_recipe
+from insertionctl.learn.trainer import Trainer, pick_device
+from insertionctl.sim.cameras import CameraConfig
+from insertionctl.sim.cell import SimConfig
+from insertionctl.spec import load_task, resolve_task
+
+CLI = [sys.executable, "-m", "insertionctl"]
+IMAGE = 32
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory) -> Path:
+    """A real square_peg collection: 48 iterations of Algorithm 1 at 32 px, two workers."""
+    out = tmp_path_factory.mktemp("collect")
+    spec = load_task(resolve_task("square_peg"))
+    s = collect(spec, out, CollectSettings(48, 30, seed=1, workers=2, sim=SimConfig(cameras=CameraConfig(size=IMAGE))))
+    return s.path
+
+
+def _recipe(**train):
+    r = load_recipe(resolve_recipe("default"))
+    base = dict(image_size=IMAGE, batch_size=32, steps=4, eval_every=2, threads=2)
+    return dataclasses.replace(r, train=dataclasses.replace(r.train, **{**base, **train}))
+
+
+# ------------------------------------------------------------------ recipes
+def test_shipped_recipes_load():
+    default, paper = load_recipe(resolve_recipe("default")), load_recipe(resolve_recipe("paper"))
+    assert default.train.batch_size == paper.train.batch_size == 64
+    assert paper.train.steps == 1500 and paper.collect.iterations == 150
+
+
+@pytest.mark.parametrize("text, field", [
+    ("name: r\ntrain: {stepz: 3}\n", "train.stepz: unknown key"),
+    ("name: r\ntrain: {lr: -1}\n", "train.lr"),
+    ("name: r\ntrain: {loss_weights: {delta: x}}\n", "train.loss_weights.delta"),
+    ("train: {}\n", "name"),
+])
+def test_bad_recipe_is_one_line_naming_file_and_field(tmp_path, text, field):
+    path = tmp_path / "r.yaml"
+    path.write_text(text)
+    with pytest.raises(RecipeError) as e:
+        load_recipe(path)
+    lines = str(e.value).splitlines()
+    assert len(lines) == 1 and lines[0].startswith(str(path)) and field in lines[0]
+
+
+# ------------------------------------------------------------------ pieces of the step
+def test_relation_partners_are_same_task_or_that_tasks_goal(dataset, tmp_path):
+    tr = Trainer(_recipe(goal_pair_fraction=0.5), [dataset, dataset], tmp_path)
+    labeled = np.arange(40)
+    tasks = np.array([0] * 20 + [1] * 20)
+    partners = tr._relation_partners(labeled, tasks, n_batch=40)
+    goal = partners >= 40
+    assert 5 < goal.sum() < 35  # about half go to the goal
+    assert np.all(partners[goal] - 40 == tasks[goal])
+    assert np.all(tasks[partners[~goal]] == tasks[~goal]) and np.all(partners[~goal] != labeled[~goal])
+
+
+def test_validation_split_is_by_iteration(dataset, tmp_path):
+    tr = Trainer(_recipe(val_fraction=0.25), [dataset], tmp_path)
+    it = tr.data.iteration[0]
+    train_iters, val_iters = set(it[tr.data.train[:, 1]]), set(it[tr.data.val[:, 1]])
+    assert val_iters and not train_iters & val_iters
+    assert len(val_iters) == 12  # a quarter of 48
+    # normalisation is the training labels' statistics
+    lab = np.stack([tr.data.labels[0][r] for r in tr.data.train[:, 1]])
+    assert np.allclose(tr.data.norm.mean, lab.mean(axis=0))
+
+
+def test_device_auto_follows_cuda():
+    assert pick_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
+
+
+# ------------------------------------------------------------------ checkpoints
+def test_interrupted_training_resumes_to_the_same_weights(dataset, tmp_path):
+    clean = Trainer(_recipe(), [dataset], tmp_path / "clean")
+    clean.fit()
+
+    def stop_at_3(row):
+        if row["step"] == 3:
+            raise KeyboardInterrupt
+
+    first = Trainer(_recipe(), [dataset], tmp_path / "resumed")
+    with pytest.raises(KeyboardInterrupt):
+        first.fit(stop_at_3)
+    second = Trainer(_recipe(), [dataset], tmp_path / "resumed")
+    assert second.resume() == 3
+    second.fit()
+    a, b = clean.model.state_dict(), second.model.state_dict()
+    for k in a:
+        assert torch.allclose(a[k].float(), b[k].float(), atol=1e-5), k
+    ck = load_checkpoint(tmp_path / "resumed")
+    assert ck["step"] == 4 and len(ck["normalization"]["std"]) == 6
+    assert ck["datasets"][0]["task"] == "square_peg" and len(ck["datasets"][0]["spec_hash"]) == 16
+    # a different recipe does not silently continue someone else's checkpoint
+    other = Trainer(_recipe(lr=1e-3), [dataset], tmp_path / "resumed")
+    with pytest.raises(CheckpointError):
+        other.resume()
+
+
+@pytest.mark.parametrize("make", ["junk", "foreign", "truncated"])
+def test_corrupt_or_foreign_checkpoint_one_line(dataset, tmp_path, make):
+    path = tmp_path / "run" / "checkpoint.pt"
+    path.parent.mkdir()
+    if make == "junk":
+        path.write_bytes(b"\x00garbage" * 100)
+    elif make == "foreign":
+        torch.save({"weights": torch.zeros(3)}, path)
+    else:
+        t = Trainer(_recipe(steps=1), [dataset], tmp_path / "good")
+        t.save()
+        data = (tmp_path / "good" / "checkpoint.pt").read_bytes()
+        path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(CheckpointError):
+        load_checkpoint(path)
+    before = path.read_bytes()
+    r = subprocess.run(CLI + ["train", "--task", "square_peg", "--dataset", str(dataset), "--out", str(path.parent),
+                              "--steps", "1"], capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and "Traceback" not in r.stderr
+    assert path.read_bytes() == before  # nothing overwritten
+
+
+# ------------------------------------------------------------------ it learns
+def test_end_to_end_training_beats_the_mean_baseline(dataset, tmp_path):
+    """A few CPU minutes on a real collection bring held-out Delta error to at most half of
+    predicting the mean in x, y and z; yaw, the hardest axis from 32 px images, must at
+    least clearly beat the mean."""
+    torch.set_num_threads(2)
+    tr = Trainer(_recipe(steps=250, eval_every=250, lr=1e-3), [dataset], tmp_path)
+    result = tr.fit()
+    v = result.validation
+    for axis, ratio in (("x", 0.5), ("y", 0.5), ("z", 0.5), ("rz", 0.8)):
+        assert v["delta"][axis] <= ratio * v["delta_mean_baseline"][axis], (axis, v["delta"], v["delta_mean_baseline"])
+    losses = (tmp_path / "losses.csv").read_text().splitlines()
+    assert len(losses) == 251
+    first, last = [float(x) for x in losses[1].split(",")[2:3]], [float(x) for x in losses[-1].split(",")[2:3]]
+    assert last[0] < first[0]
+    assert (tmp_path / "losses.png").stat().st_size > 1000
+    assert "mean baseline" in (tmp_path / "validation.md").read_text()
