@@ -77,7 +77,10 @@ def grip_of(cell: SimCell) -> Grip:
     which is TOOL_DOWN * R(angle) * translate(-offset)."""
     from insertionctl.spec.frames import TOOL_DOWN
 
-    rel = cell.pose().inverse() @ cell.plug_pose()  # plug in TCP
+    # where the grasp holds the plug (changed only by a real slip), not the momentary relative
+    # pose: carrying the elastic give under a press into the next trial ratcheted the plug's
+    # yaw in the fingers by 8 degrees over 30 trials
+    rel = cell.held_plug_in_tcp()
     r = TOOL_DOWN.rotation.T @ rel.rotation  # R(angle) = Rz(yaw) Ry(pitch) Rx(roll)
     angle = (math.atan2(r[2, 1], r[2, 2]), -math.asin(max(-1.0, min(1.0, r[2, 0]))), math.atan2(r[1, 0], r[0, 0]))
     offset = -rel.rotation.T @ rel.position

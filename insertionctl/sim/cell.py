@@ -272,6 +272,10 @@ class SimCell:
             raise ValueError(f"task {self.spec.name!r} has no lock")
         return float(pb.getJointState(self.bodies.lock, 0, physicsClientId=self.client)[0])
 
+    def held_plug_in_tcp(self) -> Pose:
+        """The plug pose in the TCP frame that the grasp holds it at (moves only on a slip)."""
+        return self._held
+
     def grip_drift(self) -> float:
         """How far (m) the plug has moved in the fingers from where it was grasped."""
         return float(np.linalg.norm((self.pose().inverse() @ self.plug_pose()).position - self._held.position))
