@@ -40,3 +40,16 @@ def write_png(path: Path, image) -> None:
     buf = io.BytesIO()
     Image.fromarray(image).save(buf, format="PNG")
     write_atomic(path, buf.getvalue())
+
+
+def write_figure(path: Path, fig, dpi: int = 100) -> Path:
+    """Save a matplotlib figure as PNG atomically and close it."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    write_atomic(Path(path), buf.getvalue())
+    return Path(path)

@@ -14,14 +14,7 @@ from insertionctl.learn.model import InsertionNet, ModelConfig, ft_directions
 B, SIZE = 4, 32
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    # Two OpenMP threads on a 2-core machine stall badly whenever another process is busy;
-    # one thread keeps these tests fast and steady.
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
 
 @pytest.fixture(scope="module")

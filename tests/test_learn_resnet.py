@@ -7,14 +7,7 @@ import torch
 
 from insertionctl.learn.resnet import ResNet18, load_torchvision_weights, resnet18_features
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    # Two OpenMP threads on a 2-core machine stall badly whenever another process is busy;
-    # one thread keeps these tests fast and steady.
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
 
 _BN = ("weight", "bias", "running_mean", "running_var", "num_batches_tracked")

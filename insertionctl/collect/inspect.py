@@ -57,7 +57,7 @@ def contact_sheet(ds: Dataset, out: Path, count: int = 16, columns: int = 4, see
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from insertionctl.files import write_atomic
+    from insertionctl.files import write_figure
 
     if ds.size == 0:
         raise ValueError(f"{ds.path}: the dataset has no samples to show")
@@ -81,10 +81,4 @@ def contact_sheet(ds: Dataset, out: Path, count: int = 16, columns: int = 4, see
         ax.set_title(text, fontsize=7)
     fig.suptitle(f"{ds.attrs.get('task')}: {ds.size} samples, left | right wrist camera, label = L_final - E", fontsize=9)
     fig.tight_layout()
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    write_atomic(Path(out), buf.getvalue())
-    return Path(out)
+    return write_figure(Path(out), fig, dpi=110)

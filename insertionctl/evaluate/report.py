@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 
 import numpy as np
 
 from insertionctl.evaluate.metrics import wilson_interval
-from insertionctl.files import write_atomic, write_json
+from insertionctl.files import write_atomic, write_figure, write_json
 
 
 def summarize_trials(rows: list[dict]) -> dict:
@@ -106,8 +105,4 @@ def plot_runs(summaries: list[dict], out: Path) -> Path:
     n = sorted({s["trials"] for s in summaries})
     a2.set_title(f"trials per bar: {', '.join(map(str, n))}", fontsize=8)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    plt.close(fig)
-    write_atomic(Path(out), buf.getvalue())
-    return Path(out)
+    return write_figure(Path(out), fig)

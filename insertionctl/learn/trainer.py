@@ -301,9 +301,8 @@ class Trainer:
 
 def write_reports(out: Path, history: list[dict], validation: dict) -> None:
     """losses.csv, losses.png, validation.json, validation.md (atomic writes)."""
-    import io
 
-    from insertionctl.files import write_atomic, write_json
+    from insertionctl.files import write_atomic, write_figure, write_json
 
     keys = ["step", "lr", "total", "delta", "relation", "contrastive"]
     lines = [",".join(keys)] + [",".join("" if r.get(k) is None else f"{r[k]:.6g}" for k in keys) for r in history]
@@ -326,10 +325,7 @@ def write_reports(out: Path, history: list[dict], validation: dict) -> None:
         ax.legend()
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=100)
-        plt.close(fig)
-        write_atomic(out / "losses.png", buf.getvalue())
+        write_figure(out / "losses.png", fig)
     if validation:
         write_json(out / "validation.json", validation)
         write_atomic(out / "validation.md", validation_table(validation).encode())

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
-from insertionctl.files import write_atomic, write_png
+from insertionctl.files import write_figure, write_png
 from insertionctl.sim.cell import SimCell
 
 
@@ -23,8 +23,6 @@ def overview_image(cell: SimCell, size: tuple[int, int] = (480, 360)) -> np.ndar
 
 def _sheet(path: Path, title: str, panels: list[tuple[str, np.ndarray]]) -> None:
     """Labelled contact sheet of the panels, one row per pose."""
-    import io
-
     import matplotlib
 
     matplotlib.use("Agg")
@@ -38,10 +36,7 @@ def _sheet(path: Path, title: str, panels: list[tuple[str, np.ndarray]]) -> None
         ax.axis("off")
     fig.suptitle(title)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    write_figure(path, fig, dpi=90)
 
 
 def show_task(cell: SimCell, out_dir: Path, approach_height: float = 0.03) -> list[Path]:
