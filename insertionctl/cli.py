@@ -316,10 +316,12 @@ def train(
     steps: int = typer.Option(None, "--steps", min=1, help="Override the recipe's optimiser steps."),
     device: str = typer.Option(None, "--device", help="auto, cpu or cuda (default: the recipe's)."),
     restart: bool = typer.Option(False, "--restart", help="Ignore an existing checkpoint in the output folder."),
+    init: Path = typer.Option(None, "--init", help="Fine-tune: start from this pretrained checkpoint's weights."),
 ) -> None:
     """Train the multi-objective network (contrastive + Delta + Relation) on collected data.
 
-    Resumes from OUT/checkpoint.pt when it was made by the same recipe on the same data."""
+    Resumes from OUT/checkpoint.pt when it was made by the same recipe on the same data.
+    With --init, starts from a pretrained network (e.g. the transfer recipe's) instead."""
     import dataclasses
 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -352,7 +354,7 @@ def train(
     if restart:
         (out_dir / "checkpoint.pt").unlink(missing_ok=True)
     try:
-        trainer = Trainer(r, [ds_path for ds_path in paths], out_dir, device)
+        trainer = Trainer(r, [ds_path for ds_path in paths], out_dir, device, init)
         resumed = trainer.resume()
     except (CheckpointError, DatasetError, ValueError) as e:
         err.print(str(e), style="red")
@@ -389,10 +391,13 @@ def eval_cmd(
     out_dir: Path = typer.Option(None, "--out", help="Run folder (default runs/TASK/eval/POLICY)."),
     record: int = typer.Option(0, "--record", min=0, help="Write GIFs of the first K trials."),
     regrasp: bool = typer.Option(False, "--regrasp", help="Re-grasp the plug after a failed trial."),
+    insert_only: bool = typer.Option(False, "--insert-only", help="Multi-step task: run only its insert step."),
 ) -> None:
     """The paper's test procedure: N consecutive trials of Algorithm 2 from random targets.
 
-    Resumes a run folder that already holds some trials (Ctrl-C keeps the finished ones)."""
+    A multi-step task (a key and lock) runs its whole sequence: insert, then each turn, switched
+    by the similarity to the step's goal image pair. Resumes a run folder that already holds
+    some trials (Ctrl-C keeps the finished ones)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from insertionctl.evaluate.runner import LEARNED, POLICIES, evaluate
@@ -413,14 +418,16 @@ def eval_cmd(
                   TextColumn("{task.fields[note]}"), console=err, transient=True) as bar:
         job = bar.add_task(f"eval {spec.name} {policy}", total=trials, note="")
         ok = {"n": 0, "s": 0}
+        word = "completed" if len(spec.steps) > 1 and not insert_only else "inserted"
 
         def progress(t):
             ok["n"] += 1
             ok["s"] += bool(t.success)
-            bar.update(job, advance=1, note=f"{ok['s']}/{ok['n']} inserted")
+            bar.update(job, advance=1, note=f"{ok['s']}/{ok['n']} {word}")
 
         try:
-            s = evaluate(spec, policy, trials, seed, out_dir, checkpoint, record, regrasp, progress)
+            s = evaluate(spec, policy, trials, seed, out_dir, checkpoint, record, regrasp, progress,
+                         insert_only=insert_only)
         except (CheckpointError, ValueError) as e:
             err.print(str(e), style="red")
             raise typer.Exit(EXIT_SPEC) from None
@@ -428,10 +435,15 @@ def eval_cmd(
             err.print(f"interrupted: finished trials kept in {out_dir}/trials.jsonl; re-run to resume", style="yellow")
             raise typer.Exit(EXIT_INTERRUPTED) from None
     lo, hi = s["success_ci95"]
-    out.print(f"{spec.name} {policy}: {s['successes']}/{s['trials']} inserted ({100 * s['success_rate']:.1f}%, "
+    out.print(f"{spec.name} {policy}: {s['successes']}/{s['trials']} {word} ({100 * s['success_rate']:.1f}%, "
               f"95% CI {100 * lo:.1f}-{100 * hi:.1f}%), mean time {s['time_mean_s']:.2f} s, "
               f"peak force mean {s['peak_force_mean_n']:.1f} N max {s['peak_force_max_n']:.1f} N, sim errors {s['errors']}")
-    out.print(f"wrote {out_dir}/trials.jsonl, summary.json, table.md" + (", episodes/*.gif" if record else ""))
+    if "steps" in s:
+        from insertionctl.evaluate.report import steps_table
+
+        out.print(steps_table(s["steps"]).rstrip())
+    out.print(f"wrote {out_dir}/trials.jsonl, summary.json, table.md" + (", goals/*.png" if "steps" in s else "")
+              + (", episodes/*.gif" if record else ""))
 
 
 @app.command()
@@ -485,7 +497,11 @@ def run(
         raise typer.Exit(EXIT_SPEC)
     run_dir = out_dir or Path("runs") / spec.name
     forced = set(force or [])
-    stages = plan(spec, r, run_dir, forced)
+    try:
+        stages = plan(spec, r, run_dir, forced)
+    except (ValueError, SpecError) as e:
+        err.print(str(e), style="red")
+        raise typer.Exit(EXIT_SPEC) from None
     t = Table(title=f"plan: {spec.name} with recipe {r.name} in {run_dir}")
     for col in ("stage", "status", "key", "folder"):
         t.add_column(col)

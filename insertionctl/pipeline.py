@@ -1,6 +1,8 @@
 """`insertionctl run`: compile a task spec and a recipe into stages, and run the stale ones.
 
-Stages: collect -> train -> eval (one per policy). A stage's key is the content hash of what
+Stages: collect -> train -> eval (one per policy). A recipe listing `tasks` (or with
+`hold_out`, every shipped task but the one run) collects each training task in its own
+`collect:NAME` stage and trains one network on them all; eval always runs the given task. A stage's key is the content hash of what
 it depends on: the resolved spec, its own settings from the recipe, and the keys of the
 stages it reads. A finished stage writes `stage.json` with its key last, atomically; a stage
 whose folder holds a `stage.json` with the same key is reused, any other is (re-)run. The
@@ -28,6 +30,7 @@ class Stage:
     needs: list[str] = field(default_factory=list)
     key: str = ""
     status: str = ""  # reuse | run | stale | forced
+    spec: TaskSpec | None = None  # the task a collect stage collects (default: the run's)
 
     def done_key(self) -> str | None:
         try:
@@ -36,13 +39,36 @@ class Stage:
             return None
 
 
+def training_tasks(spec: TaskSpec, recipe: Recipe) -> list[TaskSpec]:
+    """The tasks whose data trains the network: the recipe's list (or, with `hold_out`, every
+    shipped task) without the run's task when held out; just the run's task by default."""
+    from insertionctl.spec.loader import load_task
+    from insertionctl.spec.registry import list_tasks, resolve_task
+
+    if not recipe.tasks and not recipe.hold_out:
+        return [spec]
+    names = list(recipe.tasks) or [p.stem for p in list_tasks()]
+    if recipe.hold_out:
+        names = [n for n in names if n != spec.name]
+        if not names:
+            raise ValueError(f"recipe {recipe.name}: hold_out leaves no task to train on")
+    return [spec if n == spec.name else load_task(resolve_task(n)) for n in names]
+
+
 def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozenset()) -> list[Stage]:
     c = recipe.collect
-    iterations = c.iterations or spec.collection.iterations
-    unlabeled = spec.collection.unlabeled if c.unlabeled is None else c.unlabeled
-    stages = [Stage("collect", run_dir / "collect", {"iterations": iterations, "unlabeled": unlabeled,
-                                                       "image_size": c.image_size, "seed": recipe.train.seed}),
-              Stage("train", run_dir / "train", {"train": asdict(recipe.train)}, ["collect"])]
+    sources = training_tasks(spec, recipe)
+    stages = []
+    for source in sources:
+        iterations = c.iterations or source.collection.iterations
+        unlabeled = source.collection.unlabeled if c.unlabeled is None else c.unlabeled
+        single = len(sources) == 1 and source is spec
+        stages.append(Stage("collect" if single else f"collect:{source.name}",
+                            run_dir / "collect" if single else run_dir / "collect" / source.name,
+                            {"iterations": iterations, "unlabeled": unlabeled, "image_size": c.image_size,
+                             "seed": recipe.train.seed}, spec=source))
+    stages.append(Stage("train", run_dir / "train", {"train": asdict(recipe.train), "tasks": [t.name for t in sources]},
+                        [st.name for st in stages]))
     for p in recipe.eval.policies:
         policy = spec.execution.policy if p == "default" else p
         if any(s.name == f"eval:{policy}" for s in stages):
@@ -60,7 +86,10 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
         train_settings = settings.get("train")
         if train_settings:  # how a stage runs (threads, device) does not change what it makes
             settings["train"] = {k: v for k, v in train_settings.items() if k not in ("device", "threads", "cache_mb")}
-        s.key = content_hash({"spec": spec_hash(spec), "stage": s.name, "settings": settings,
+        # a stage that reads other stages depends on the run's spec only through them, so a
+        # held-out task's edits do not retrain a network that never saw its data
+        own = spec_hash(s.spec) if s.spec is not None else (None if s.name == "train" else spec_hash(spec))
+        s.key = content_hash({"spec": own, "stage": s.name, "settings": settings,
                               "needs": [keys[n] for n in s.needs]})
         keys[s.name] = s.key
         upstream = any(n in stale for n in s.needs)
@@ -103,16 +132,16 @@ def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progre
         if s.folder.exists():
             shutil.rmtree(s.folder)
         extra: dict = {}
-        if s.name == "collect":
+        if s.name.split(":")[0] == "collect":
             cs = CollectSettings(s.settings["iterations"], s.settings["unlabeled"], s.settings["seed"],
                                  recipe.collect.workers, SimConfig(cameras=CameraConfig(size=s.settings["image_size"])))
-            with progress_factory(f"collect {spec.name}", None) as (bar, job):
-                summary = collect(spec, s.folder, cs, on_start=lambda todo, total: bar.update(job, total=todo),
+            with progress_factory(f"collect {s.spec.name}", None) as (bar, job):
+                summary = collect(s.spec, s.folder, cs, on_start=lambda todo, total: bar.update(job, total=todo),
                                   on_progress=lambda *a: bar.advance(job))
             extra = {"samples": summary.samples, "unstable": summary.unstable}
         elif s.name == "train":
-            trainer = Trainer(recipe, [by["collect"].folder / "dataset.h5"], s.folder)
-            with progress_factory(f"train {spec.name}", recipe.train.steps) as (bar, job):
+            trainer = Trainer(recipe, [by[n].folder / "dataset.h5" for n in s.needs], s.folder)
+            with progress_factory(f"train {'+'.join(s.settings['tasks'])}", recipe.train.steps) as (bar, job):
                 result = trainer.fit(lambda row: bar.update(job, completed=row["step"]))
             extra = {"validation": result.validation}
         else:
@@ -122,7 +151,7 @@ def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progre
                 summary = evaluate(spec, policy, s.settings["trials"], s.settings["seed"], s.folder, ck,
                                    s.settings["record"], progress=lambda t: bar.advance(job))
             extra = {"summary": summary}
-        _mark_done(s, spec, recipe, started, extra)
+        _mark_done(s, s.spec or spec, recipe, started, extra)
         rows.append({"stage": s.name, "status": "ran", "seconds": time.time() - started, **extra})
         console.print(f"{s.name}: done in {time.time() - started:.0f} s")
     return rows

@@ -14,10 +14,14 @@ tags: [lock, multi_step, articulated]
 
 board:
   position_mm: [450, 0, 25]
-  size_mm: [160, 160, 25]
+  # oblong, with the lock off-centre: the wrist cameras turn with the key, so only the board
+  # tells them how far it has turned, and a square board centred on the lock looks the same
+  # every 90 deg (measured: the image at +90 deg matched the 0 deg goal better than the +90 one)
+  size_mm: [200, 130, 25]
   color: wood
 
 socket:
+  position_mm: [40, -25]
   color: dark_grey
   holes:
     - profile: {kind: rectangle, width_mm: 8, height_mm: 2.5}
@@ -40,3 +44,11 @@ steps:
   - kind: insert
   - {kind: rotate, axis: z, angle_deg: 90, tolerance_deg: 5}
   - {kind: rotate, axis: z, angle_deg: -90, tolerance_deg: 5}
+
+# The paper runs the key and lock with the Relation policy: each step moves from what the
+# cameras see towards the step's goal image pair; the similarity to that pair ends a turn.
+execution:
+  policy: relation
+  turn_rate_deg_s: 30
+  similarity: ncc
+  similarity_threshold: 0.95

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -112,6 +113,26 @@ def test_interrupted_training_resumes_to_the_same_weights(dataset, tmp_path):
     other = Trainer(_recipe(lr=1e-3), [dataset], tmp_path / "resumed")
     with pytest.raises(CheckpointError):
         other.resume()
+
+
+def test_fine_tuning_starts_from_the_pretrained_weights_and_normalisation(dataset, tmp_path):
+    base = Trainer(_recipe(), [dataset], tmp_path / "base")
+    base.fit()
+    # another normalisation than this dataset's own, so keeping the pretrained one is visible
+    base.data.norm = dataclasses.replace(base.data.norm, std=base.data.norm.std * 2)
+    base.save()
+    tuned = Trainer(_recipe(steps=2, lr=1e-5), [dataset], tmp_path / "tuned", init=tmp_path / "base" / "checkpoint.pt")
+    a, b = base.model.state_dict(), tuned.model.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)  # both encoders, before any step
+    assert np.allclose(tuned.data.norm.std, base.data.norm.std)
+    assert tuned.fingerprint != Trainer(_recipe(steps=2, lr=1e-5), [dataset], tmp_path / "x").fingerprint
+    tuned.fit()
+    ck = load_checkpoint(tmp_path / "tuned")
+    assert np.allclose(ck["normalization"]["std"], base.data.norm.std)
+    assert json.loads(ck["init"])["tasks"] == ["square_peg"]
+    # a network trained at another image size cannot be the start
+    with pytest.raises(CheckpointError, match="px"):
+        Trainer(_recipe(image_size=48), [dataset], tmp_path / "y", init=tmp_path / "base" / "checkpoint.pt")
 
 
 @pytest.mark.parametrize("make", ["junk", "foreign", "truncated"])

@@ -37,11 +37,25 @@ def summarize_trials(rows: list[dict]) -> dict:
     }
 
 
-def write_summary(out: Path, meta: dict, rows: list[dict]) -> dict:
+def write_summary(out: Path, meta: dict, rows: list[dict], steps: list[dict] | None = None) -> dict:
     summary = {**meta, **summarize_trials(rows)}
+    table = markdown_table([summary])
+    if steps is not None:
+        summary["steps"] = steps
+        table += "\n" + steps_table(steps)
     write_json(Path(out) / "summary.json", summary)
-    write_atomic(Path(out) / "table.md", markdown_table([summary]).encode())
+    write_atomic(Path(out) / "table.md", table.encode())
     return summary
+
+
+def steps_table(steps: list[dict]) -> str:
+    """Per-step success of a multi-step run: of the trials that reached the step, how many it won."""
+    lines = ["| step | kind | succeeded / reached | median time (s) | lock error median / max (deg) |",
+             "|---|---|---|---|---|"]
+    for s in steps:
+        lock = (f"{s['lock_error_median_deg']:.1f} / {s['lock_error_max_deg']:.1f}" if "lock_error_median_deg" in s else "")
+        lines.append(f"| {s['step']} | {s['kind']} | {s['successes']}/{s['attempted']} | {s['time_median_s']:.2f} | {lock} |")
+    return "\n".join(lines) + "\n"
 
 
 def markdown_table(summaries: list[dict]) -> str:

@@ -43,8 +43,11 @@ def build_policy(name: str, cell, checkpoint: Path | None = None, device: str = 
 
     model = LearnedModel(checkpoint, device)
     if name == "delta":
-        return ResidualPolicy("delta", delta_corrector(model), step)
-    return ResidualPolicy("relation", relation_corrector(model, goal_observation(cell)), step)
+        policy = ResidualPolicy("delta", delta_corrector(model), step)
+    else:
+        policy = ResidualPolicy("relation", relation_corrector(model, goal_observation(cell)), step)
+    policy.model = model
+    return policy
 
 
 def camera_for(checkpoint: Path | None):
@@ -60,17 +63,43 @@ def camera_for(checkpoint: Path | None):
 
 
 def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path, checkpoint: Path | None = None,
-             record: int = 0, regrasp: bool = False, progress=None, device: str = "cpu") -> dict:
+             record: int = 0, regrasp: bool = False, progress=None, device: str = "cpu", insert_only: bool = False) -> dict:
+    """N trials of one policy. A multi-step task runs its whole sequence (insert, then the
+    turns, switched by image similarity) unless `insert_only`."""
     from insertionctl.sim.cell import SimCell, SimConfig
 
     out = Path(out)
-    needs_cameras = policy_name in LEARNED or record > 0
+    sequence = len(spec.steps) > 1 and not insert_only
+    needs_cameras = policy_name in LEARNED or record > 0 or sequence
     meta = {"task": spec.name, "policy": policy_name, "seed": seed, "spec_hash": spec_hash(spec),
-            "checkpoint": str(checkpoint) if checkpoint else None, "regrasp_on_failure": regrasp}
+            "checkpoint": str(checkpoint) if checkpoint else None, "regrasp_on_failure": regrasp,
+            "sequence": [s.kind for s in spec.steps] if sequence else ["insert"]}
     write_json(out / "resolved_spec.json", spec_dict(spec))
     started = time.time()
     with SimCell(spec, SimConfig(cameras=camera_for(checkpoint)), cameras=needs_cameras) as cell:
         policy = build_policy(policy_name, cell, checkpoint, device)
-        rows = run_trials(cell, policy, trials, seed, out, regrasp, progress, record)
+        runner = _sequence_runner(cell, policy, checkpoint, device, out) if sequence else None
+        rows = run_trials(cell, policy, trials, seed, out, regrasp, progress, record, runner)
     meta["wall_s"] = time.time() - started
-    return write_summary(out, meta, rows)
+    if not sequence:
+        return write_summary(out, meta, rows)
+    from insertionctl.evaluate.multistep import summarize_steps
+
+    meta["similarity"] = spec.execution.similarity
+    meta["similarity_threshold"] = spec.execution.similarity_threshold
+    return write_summary(out, meta, rows, summarize_steps(rows, spec.steps))
+
+
+def _sequence_runner(cell, policy, checkpoint: Path | None, device: str, out: Path):
+    """Goal pairs captured in the cell (saved under out/goals) and the step-switching similarity."""
+    from insertionctl.evaluate.multistep import SequenceRunner, capture_goals, make_similarity, save_goals
+
+    kind = cell.spec.execution.similarity
+    model = getattr(policy, "model", None)
+    if kind == "features" and model is None and checkpoint is not None:
+        from insertionctl.policy.learned import LearnedModel
+
+        model = LearnedModel(checkpoint, device)
+    goals = capture_goals(cell)
+    save_goals(goals, out / "goals")
+    return SequenceRunner([make_similarity(kind, g, model) for g in goals])

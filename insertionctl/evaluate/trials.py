@@ -89,12 +89,11 @@ def grip_of(cell: SimCell) -> Grip:
 
 def run_trial(cell: SimCell, policy, trial: int, seed: int, grip: Grip, recorder=None) -> Trial:
     spec = cell.spec
-    ex, ev = spec.execution, spec.evaluation
+    ev = spec.evaluation
     rng = trial_rng(seed, trial)
     forces: list[float] = []
     start_time = 0.0
     steps = 0
-    finished = False
     offset, yaw = np.zeros(3), 0.0
     try:
         cell.reset(cell.approach_pose(0.05), grip)
@@ -103,32 +102,50 @@ def run_trial(cell: SimCell, policy, trial: int, seed: int, grip: Grip, recorder
         cell.reset(start, grip)
         policy.start(cell, start)
         start_time = cell.time
-        z0 = cell.final_pose.position[2]
-        while cell.time - start_time < ev.timeout:
-            obs = cell.observe(images=policy.needs_images)
-            if obs.pose.position[2] - z0 < ex.z_final:
-                finished = True
-                break
-            cell.command(policy.next_point(cell, obs))
-            n = max(1, int(round(ex.step_period / cell.cfg.dt / cell.cfg.control_period)))
-            for _ in range(n):  # sample the wrist force at the control rate while moving
-                cell.advance(cell.cfg.dt * cell.cfg.control_period)
-                forces.append(float(np.linalg.norm(cell.wrench().force)))
-            steps += 1
-            if recorder is not None:
-                recorder.capture()
+        finished, steps = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), forces, recorder)
         err = cell.insertion_error()
-        f = np.array(forces) if forces else np.zeros(1)
-        contact = f > CONTACT_FORCE
-        tick = cell.cfg.dt * cell.cfg.control_period
-        return Trial(trial, policy.name, bool(err < ev.success_tolerance), cell.time - start_time, steps, float(f.max()),
-                     float(f[contact].mean()) if contact.any() else 0.0, float(contact.sum() * tick), err * 1e3,
-                     cell.lateral_error() * 1e3, tuple(float(v) * 1e3 for v in offset), math.degrees(yaw),
+        peak, mean_contact, contact_s = force_stats(cell, forces)
+        return Trial(trial, policy.name, bool(err < ev.success_tolerance), cell.time - start_time, steps, peak,
+                     mean_contact, contact_s, err * 1e3, cell.lateral_error() * 1e3,
+                     tuple(float(v) * 1e3 for v in offset), math.degrees(yaw),
                      cell.grip_drift() * 1e3, finished, _grip_tuple(grip_of(cell)))
     except (SimulationError, RobotError) as exc:
         return Trial(trial, policy.name, False, cell.time - start_time, steps, float(max(forces, default=0.0)), 0.0, 0.0,
                      float("nan"), float("nan"), tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),
                      False, _grip_tuple(grip), f"{type(exc).__name__}: {exc}")
+
+
+def inserted_far_enough(cell: SimCell, obs) -> bool:
+    """Algorithm 2's own finish: the TCP is within z_final of z0 (as the robot knows it)."""
+    return bool(obs.pose.position[2] - cell.final_pose.position[2] < cell.spec.execution.z_final)
+
+
+def drive(cell: SimCell, policy, timeout: float, done, forces: list[float], recorder=None) -> tuple[bool, int]:
+    """Run `policy` one step per `step_period` until `done(obs)` or `timeout` seconds; the wrist
+    force is sampled into `forces` at the control rate. Returns (done, steps taken)."""
+    n = max(1, int(round(cell.spec.execution.step_period / cell.cfg.dt / cell.cfg.control_period)))
+    tick = cell.cfg.dt * cell.cfg.control_period
+    start, steps = cell.time, 0
+    while cell.time - start < timeout:
+        obs = cell.observe(images=policy.needs_images)
+        if done(obs):
+            return True, steps
+        cell.command(policy.next_point(cell, obs))
+        for _ in range(n):
+            cell.advance(tick)
+            forces.append(float(np.linalg.norm(cell.wrench().force)))
+        steps += 1
+        if recorder is not None:
+            recorder.capture()
+    return False, steps
+
+
+def force_stats(cell: SimCell, forces: list[float]) -> tuple[float, float, float]:
+    """Peak |F|, mean |F| while in contact (0 if never), and time in contact (s)."""
+    f = np.array(forces) if forces else np.zeros(1)
+    contact = f > CONTACT_FORCE
+    tick = cell.cfg.dt * cell.cfg.control_period
+    return float(f.max()), float(f[contact].mean()) if contact.any() else 0.0, float(contact.sum() * tick)
 
 
 def _grip_tuple(g: Grip) -> tuple[float, ...]:
@@ -162,10 +179,11 @@ def append_trial(path: Path, row: dict) -> None:
 
 
 def run_trials(cell: SimCell, policy, trials: int, seed: int, out: Path | None, regrasp_on_failure: bool = False,
-               progress=None, record: int = 0) -> list[dict]:
+               progress=None, record: int = 0, runner=None) -> list[dict]:
     """`trials` consecutive trials, appended to `out/trials.jsonl` as they finish; an existing
     file is resumed (the grip continues from its last trial). The first `record` trials are
-    written as GIFs to `out/episodes/`."""
+    written as GIFs to `out/episodes/`. `runner` runs one trial (default: `run_trial`, one
+    insertion); it returns an object with `success`, `grip` and `as_dict()`."""
     path = None if out is None else Path(out) / "trials.jsonl"
     rows = read_trials(path) if path is not None else []
     if path is not None:
@@ -178,7 +196,7 @@ def run_trials(cell: SimCell, policy, trials: int, seed: int, out: Path | None, 
             from insertionctl.evaluate.recording import EpisodeRecorder
 
             recorder = EpisodeRecorder(cell)
-        t = run_trial(cell, policy, i, seed, grip, recorder)
+        t = (runner or run_trial)(cell, policy, i, seed, grip, recorder)
         if recorder is not None:
             recorder.save(Path(out) / "episodes" / f"trial_{i:03d}_{'ok' if t.success else 'fail'}.gif",
                           cell.spec.execution.step_period)

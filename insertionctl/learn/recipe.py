@@ -74,6 +74,8 @@ class RecipeDoc(_Doc):
     name: str
     description: str = ""
     tasks: list[str] = Field(default_factory=list, description="Train one network on these tasks (default: the task given).")
+    hold_out: bool = Field(False, description="Transfer: train on `tasks` (default: every shipped task) except the task being run, "
+                                              "which contributes no data; it is only evaluated.")
     train: TrainDoc = Field(default_factory=TrainDoc)
     collect: CollectDoc = Field(default_factory=CollectDoc)
     eval: EvalDoc = Field(default_factory=EvalDoc)
@@ -128,6 +130,7 @@ class Recipe:
     name: str
     description: str = ""
     tasks: tuple[str, ...] = ()
+    hold_out: bool = False
     train: TrainSettings = field(default_factory=TrainSettings)
     collect: CollectPlan = field(default_factory=CollectPlan)
     eval: EvalPlan = field(default_factory=EvalPlan)
@@ -182,6 +185,6 @@ def load_recipe(path: str | Path) -> Recipe:
         t.augment.regression, t.augment.contrastive, t.cache_mb, t.device, t.threads)
     c = doc.collect
     v = doc.eval
-    return Recipe(doc.name, doc.description, tuple(doc.tasks), train,
+    return Recipe(doc.name, doc.description, tuple(doc.tasks), doc.hold_out, train,
                   CollectPlan(c.iterations, c.unlabeled, c.workers, c.image_size),
                   EvalPlan(tuple(v.policies), v.trials, v.seed, v.record), str(path))

@@ -23,7 +23,7 @@ import torch.nn.functional as F
 
 from insertionctl.learn.augment import AugmentConfig, apply, contrastive_preset, regression_preset, resize, sample_params
 from insertionctl.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from insertionctl.learn.data import TrainingData
+from insertionctl.learn.data import Normalization, TrainingData
 from insertionctl.learn.model import InsertionNet, ModelConfig
 from insertionctl.learn.recipe import Recipe
 from insertionctl.spec.fingerprint import content_hash
@@ -73,7 +73,8 @@ def _fingerprint(recipe: Recipe, data: TrainingData) -> str:
 
 
 class Trainer:
-    def __init__(self, recipe: Recipe, dataset_paths: list[Path], out: Path, device: str | None = None):
+    def __init__(self, recipe: Recipe, dataset_paths: list[Path], out: Path, device: str | None = None,
+                 init: Path | None = None):
         self.recipe = recipe
         self.t = t = recipe.train
         self.out = Path(out)
@@ -84,6 +85,9 @@ class Trainer:
         torch.manual_seed(t.seed)
         self.model_cfg = ModelConfig(image_size=t.image_size, momentum=t.momentum)
         self.model = InsertionNet(self.model_cfg).to(self.device)
+        self.init = None
+        if init is not None:
+            self._load_init(Path(init))
         self.opt = torch.optim.AdamW(self.model.trainable_parameters(), lr=t.lr, weight_decay=t.weight_decay)
         self.reg_aug = scaled(regression_preset(t.image_size), t.augment_regression)
         self.con_aug = scaled(contrastive_preset(t.image_size), t.augment_contrastive)
@@ -91,7 +95,8 @@ class Trainer:
         self.rng = np.random.default_rng(t.seed)
         self.step = 0
         self.history: list[dict] = []
-        self.fingerprint = _fingerprint(recipe, self.data)
+        self.fingerprint = _fingerprint(recipe, self.data) if self.init is None else \
+            content_hash({"base": _fingerprint(recipe, self.data), "init": self.init})
         self.goal = self.data.goal_batch()
         self.pool = np.concatenate([self.data.train, self.data.unlabeled])
         self.validation: dict = {}
@@ -114,7 +119,20 @@ class Trainer:
             "generator": self.gen.get_state(),
             "history": json.dumps(self.history),
             "validation": json.dumps(self.validation),
+            "init": json.dumps(self.init),
         }
+
+    def _load_init(self, path: Path) -> None:
+        """Fine-tuning: start from a pretrained network's weights (both encoders) and keep its
+        label normalisation, so its heads' outputs mean what they meant; the optimiser and the
+        schedule start afresh."""
+        ck = load_checkpoint(path, map_location=self.device)
+        cfg = ck.get("model_config", {})
+        if cfg.get("image_size") != self.t.image_size:
+            raise CheckpointError(f"{path}: trained at {cfg.get('image_size')} px, the recipe trains at {self.t.image_size} px")
+        self.model.load_state_dict(ck["model"])
+        self.data.norm = Normalization.from_dict(ck["normalization"])
+        self.init = {"path": str(path), "fingerprint": ck.get("fingerprint"), "tasks": [d["task"] for d in ck["datasets"]]}
 
     def resume(self) -> int:
         """Continue from `out/checkpoint.pt` when it was made by this recipe on these data."""

@@ -250,6 +250,12 @@ class ExecutionDoc(_Doc):
     lowering_rate: Positive = Field(10.0, description="Algorithm 2 Delta_Z: each step lowers by R / Delta_Z.")
     z_final_mm: Positive = Field(0.5, description="Algorithm 2 z_final: finish when z - z_0 is below this (mm).")
     step_period_s: Positive = Field(0.08, description="Time between residual-policy steps (s); with R / Delta_Z it sets the lowering speed.")
+    turn_rate_deg_s: Positive = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
+    similarity: Literal["ncc", "features"] = Field(
+        "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "
+                           "cross-correlation of the grey images; `features`, cosine of the network's backbone features.")
+    similarity_threshold: float = Field(0.95, gt=0, le=1, description="Multi-step: a rotate step is done once the similarity to its goal reaches this.")
+    turn_overshoot_deg: Positive = Field(30.0, description="Multi-step: a rotate step fails if it turns this far past its nominal angle without reaching the goal (deg).")
 
 
 class EvaluationDoc(_Doc):

@@ -173,6 +173,10 @@ class Execution:
     lowering_rate: float = 10.0  # Delta_Z: delta_z = R / Delta_Z per step
     z_final: float = 0.0005  # finish when z - z0 below this (m)
     step_period: float = 0.08  # time between residual steps (s)
+    turn_rate: float = 0.5235987755982988  # rotate steps: commanded turn speed (rad/s), 30 deg/s
+    similarity: Literal["ncc", "features"] = "ncc"  # how a view is compared with a step's goal view
+    similarity_threshold: float = 0.95  # a rotate step is done at this similarity
+    turn_overshoot: float = 0.5235987755982988  # rotate steps fail this far past the nominal angle (rad), 30 deg
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,111 @@
+"""Multi-step execution (key and lock) and the transfer plan: similarity switching, per-step
+ground truth, goal images, and which tasks a held-out recipe trains on."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from insertionctl.evaluate.multistep import STOP_SETTLE, capture_goals, ncc
+from insertionctl.evaluate.runner import evaluate
+from insertionctl.learn.recipe import RECIPES_DIR, load_recipe
+from insertionctl.pipeline import plan, training_tasks
+from insertionctl.sim.cell import SimCell
+from insertionctl.spec import list_tasks, load_task, resolve_task
+
+
+@pytest.fixture(scope="module")
+def lock():
+    return load_task(resolve_task("lock_3step"))
+
+
+def test_ncc_ignores_brightness_and_contrast_but_not_content():
+    rng = np.random.default_rng(0)
+    a = rng.uniform(0, 255, (32, 64))
+    assert ncc(a, a) == pytest.approx(1.0)
+    assert ncc(a, 0.5 * a + 40) == pytest.approx(1.0)
+    assert abs(ncc(a, rng.uniform(0, 255, (32, 64)))) < 0.1
+    assert ncc(a, np.full_like(a, 7.0)) == 0.0  # a blank view matches nothing
+
+
+def test_goal_images_tell_the_turned_states_apart(lock):
+    """The goals are demonstrated with the lock's true angle; each goal view must match itself
+    far better than the other steps' (the cameras turn with the key: only the board differs)."""
+    with SimCell(lock) as cell:
+        goals = capture_goals(cell)
+        reached = math.degrees(cell.lock_angle())
+    assert len(goals) == 3
+    assert abs(reached - 0.0) < 1.0  # the last goal turned the lock back to 0 deg
+    grey = [np.concatenate([g.left, g.right], 1).mean(-1) for g in goals]
+    cross = [[ncc(a, b) for b in grey] for a in grey]
+    assert cross[0][1] < 0.8 and cross[1][2] < 0.8  # 90 deg apart: clearly different views
+    # the TCP leads the lock by the key's play, so the turn-back goal is not the insert goal
+    assert 0.8 < cross[0][2] < 0.99
+
+
+def test_sequence_completes_with_oracle_insertion_and_similarity_switching(lock, tmp_path):
+    s = evaluate(lock, "oracle", 2, 0, tmp_path / "run")
+    assert s["successes"] == 2, s["steps"]
+    steps = s["steps"]
+    assert [st["kind"] for st in steps] == ["insert", "rotate", "rotate"]
+    assert all(st["attempted"] == 2 and st["successes"] == 2 for st in steps)
+    assert steps[1]["lock_error_max_deg"] < 5.0 and steps[2]["lock_error_max_deg"] < 5.0
+    rows = [json.loads(line) for line in (tmp_path / "run" / "trials.jsonl").read_text().splitlines()]
+    for r in rows:
+        turns = r["step_results"][1:]
+        assert [t["outcome"] for t in turns] == ["similar", "similar"]
+        assert abs(turns[0]["lock_deg"] - 90.0) < 5.0 and abs(turns[1]["lock_deg"]) < 5.0
+    assert sorted(p.name for p in (tmp_path / "run" / "goals").iterdir()) == [f"goal_step{i}.png" for i in range(3)]
+    assert "| 2 | rotate | 2/2 |" in (tmp_path / "run" / "table.md").read_text()
+
+
+def test_a_turn_that_never_matches_its_goal_gives_up_and_fails_on_ground_truth(lock, tmp_path):
+    """With an unreachable similarity the turn must stop at angle + overshoot (commanded), and
+    the trial is judged by the lock's true angle, not by the switch: the TCP lags the command
+    and the key has play, so 91 deg commanded leaves the lock well short of 90 - 5."""
+    spec = dataclasses.replace(lock, execution=dataclasses.replace(lock.execution, similarity_threshold=1.0,
+                                                                   turn_overshoot=math.radians(1)))
+    s = evaluate(spec, "oracle", 1, 0, tmp_path / "run")
+    assert s["successes"] == 0
+    row = json.loads((tmp_path / "run" / "trials.jsonl").read_text().splitlines()[0])
+    first_turn = row["step_results"][1]
+    assert first_turn["outcome"] == "overshoot" and not first_turn["success"]
+    assert 45.0 < first_turn["lock_deg"] < 85.0
+    # it stopped at 91 deg commanded: 75 deg at 30 deg/s, the last 16 at a third of that, then
+    # the hold before switching
+    expected = math.radians(75) / spec.execution.turn_rate + 3 * math.radians(16) / spec.execution.turn_rate + STOP_SETTLE
+    assert first_turn["time_s"] == pytest.approx(expected, abs=0.2)
+    assert row["step_results"][2]["outcome"] == "not_run" and row["steps_done"] == 1
+
+
+def test_insert_only_evaluates_one_step(lock, tmp_path):
+    s = evaluate(lock, "oracle", 1, 0, tmp_path / "run", insert_only=True)
+    assert s["successes"] == 1 and "steps" not in s and s["sequence"] == ["insert"]
+
+
+def test_hold_out_trains_on_every_other_shipped_task(tmp_path):
+    recipe = load_recipe(RECIPES_DIR / "transfer.yaml")
+    held = load_task(resolve_task("half_circle"))
+    names = [t.name for t in training_tasks(held, recipe)]
+    assert "half_circle" not in names and sorted(names) == sorted(p.stem for p in list_tasks() if p.stem != "half_circle")
+    stages = plan(held, recipe, tmp_path)
+    collects = [s.name for s in stages if s.name.startswith("collect")]
+    assert collects == [f"collect:{n}" for n in names]
+    train = next(s for s in stages if s.name == "train")
+    assert train.needs == collects
+    # the held-out task gave no data: editing it re-runs its evaluations, never the training
+    edited = dataclasses.replace(held, evaluation=dataclasses.replace(held.evaluation, b_xy=0.004))
+    again = {s.name: s.key for s in plan(edited, recipe, tmp_path)}
+    keys = {s.name: s.key for s in stages}
+    assert again["train"] == keys["train"] and again["eval:relation"] != keys["eval:relation"]
+
+
+def test_hold_out_with_nothing_left_to_train_on_is_refused(tmp_path):
+    path = tmp_path / "r.yaml"
+    path.write_text("name: r\ntasks: [half_circle]\nhold_out: true\n")
+    with pytest.raises(ValueError, match="leaves no task"):
+        plan(load_task(resolve_task("half_circle")), load_recipe(path), tmp_path)
