@@ -49,10 +49,13 @@ def main() -> None:
     ap.add_argument("--scratch", action=argparse.BooleanOptionalAction, default=True,
                     help="also train from random weights on each small dataset")
     ap.add_argument("--out", default="runs/transfer")
+    ap.add_argument("--transfer-run", default=None,
+                    help="an existing `run --recipe transfer` folder of the task: skip step 1 and fine-tune its network")
     args = ap.parse_args()
     out = Path(args.out).resolve()
-    base = out / args.task
-    sh("run", "--task", args.task, "--recipe", "transfer", "--out", str(base))
+    base = Path(args.transfer_run).resolve() if args.transfer_run else out / args.task
+    if not args.transfer_run:
+        sh("run", "--task", args.task, "--recipe", "transfer", "--out", str(base))
     lines = ["| data of the held-out task | policy | success | 95% CI | mean time (s) | peak force mean (N) | note |",
              "|---|---|---|---|---|---|---|"]
     lines.append(row("none (one-shot)", summary(base / "eval" / "relation"), "goal image pair only"))

@@ -536,3 +536,7 @@ def run(
             out.print(f"{s['task']} {s['policy']}: {s['successes']}/{s['trials']} ({100 * s['success_rate']:.1f}%, "
                       f"CI {100 * lo:.1f}-{100 * hi:.1f}%), mean time {s['time_mean_s']:.2f} s, "
                       f"peak force mean {s['peak_force_mean_n']:.1f} N")
+            if "steps" in s:
+                from insertionctl.evaluate.report import steps_table
+
+                out.print(steps_table(s["steps"]).rstrip())

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from insertionctl.files import write_json
 from insertionctl.learn.recipe import Recipe
-from insertionctl.spec.fingerprint import content_hash, spec_dict, spec_hash
+from insertionctl.spec.fingerprint import content_hash, scene_hash, spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
 
 
@@ -88,7 +88,9 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
             settings["train"] = {k: v for k, v in train_settings.items() if k not in ("device", "threads", "cache_mb")}
         # a stage that reads other stages depends on the run's spec only through them, so a
         # held-out task's edits do not retrain a network that never saw its data
-        own = spec_hash(s.spec) if s.spec is not None else (None if s.name == "train" else spec_hash(spec))
+        # and a collect stage only on the scene, so editing how a task is executed or evaluated
+        # re-runs its evaluations alone
+        own = scene_hash(s.spec) if s.spec is not None else (None if s.name == "train" else spec_hash(spec))
         s.key = content_hash({"spec": own, "stage": s.name, "settings": settings,
                               "needs": [keys[n] for n in s.needs]})
         keys[s.name] = s.key

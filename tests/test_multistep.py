@@ -109,3 +109,16 @@ def test_hold_out_with_nothing_left_to_train_on_is_refused(tmp_path):
     path.write_text("name: r\ntasks: [half_circle]\nhold_out: true\n")
     with pytest.raises(ValueError, match="leaves no task"):
         plan(load_task(resolve_task("half_circle")), load_recipe(path), tmp_path)
+
+
+def test_editing_how_a_task_executes_does_not_recollect_or_retrain(lock, tmp_path):
+    recipe = load_recipe(RECIPES_DIR / "default.yaml")
+    keys = {s.name: s.key for s in plan(lock, recipe, tmp_path)}
+    tuned = dataclasses.replace(lock, execution=dataclasses.replace(lock.execution, similarity_threshold=0.9),
+                                description="reworded")
+    again = {s.name: s.key for s in plan(tuned, recipe, tmp_path)}
+    assert again["collect"] == keys["collect"] and again["train"] == keys["train"]
+    assert again["eval:relation"] != keys["eval:relation"]
+    # the scene itself does count: a wider clearance is another dataset
+    wider = dataclasses.replace(lock, plug=dataclasses.replace(lock.plug, clearance=lock.plug.clearance + 1e-4))
+    assert {s.name: s.key for s in plan(wider, recipe, tmp_path)}["collect"] != keys["collect"]

@@ -23,7 +23,7 @@ from insertionctl.collect.episode import IterationRecord, run_iteration
 from insertionctl.collect.targets import GOAL, KINDS, LABELED, UNLABELED, goal_plan, labeled_plan, unlabeled_iterations, unlabeled_plan
 from insertionctl.sim.cameras import camera_poses_in_tcp, intrinsics
 from insertionctl.sim.cell import SimCell, SimConfig
-from insertionctl.spec.fingerprint import canonical_json, content_hash, spec_dict, spec_hash
+from insertionctl.spec.fingerprint import NOT_IN_SCENE, canonical_json, content_hash, spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
 
 
@@ -58,6 +58,8 @@ def _journal_settings(spec: TaskSpec, settings: CollectSettings) -> dict:
     """What a shard depends on. Counts are left out, so a run with more iterations reuses
     the shards of a smaller one."""
     d = spec_dict(spec)
+    for key in NOT_IN_SCENE:
+        d.pop(key, None)
     d["collection"] = {k: v for k, v in d["collection"].items() if k not in ("iterations", "unlabeled")}
     return {"format_version": FORMAT_VERSION, "spec": content_hash(d), "seed": settings.seed,
             "sim": content_hash(asdict(settings.sim))}

@@ -32,3 +32,16 @@ def content_hash(obj) -> str:
 
 def spec_hash(spec: TaskSpec) -> str:
     return content_hash(spec_dict(spec))
+
+
+# How a policy executes and is evaluated, and the prose, do not change one collected sample:
+# editing them must not re-collect or retrain.
+NOT_IN_SCENE = ("description", "randomization", "success", "tags", "execution", "evaluation")
+
+
+def scene_hash(spec: TaskSpec) -> str:
+    """Hash of what the simulated world and its collected data depend on."""
+    d = spec_dict(spec)
+    for key in NOT_IN_SCENE:
+        d.pop(key, None)
+    return content_hash(d)
