@@ -1,6 +1,7 @@
 """One-shot transfer and fine-tuning sample count, end to end.
 
-    PYTHONPATH=. python bench/transfer.py [--task half_circle] [--iterations 10,20,40] [--trials 50] [--out runs/transfer]
+    PYTHONPATH=. python bench/transfer.py [--task half_circle] [--iterations 10,20,40] [--scratch 40] [--trials 50]
+                                          [--out runs/transfer] [--transfer-run RUN_DIR]
 
 1. `insertionctl run --task T --recipe transfer --out OUT/T`: one network trained on every
    shipped task but T, then Relation (given only T's final-state image pair) and Delta on T,
@@ -46,8 +47,8 @@ def main() -> None:
     ap.add_argument("--task", default="half_circle")
     ap.add_argument("--iterations", default="10,20,40")
     ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--scratch", action=argparse.BooleanOptionalAction, default=True,
-                    help="also train from random weights on each small dataset")
+    ap.add_argument("--scratch", default=None,
+                    help="sizes at which to also train from random weights (default: every --iterations size; '' for none)")
     ap.add_argument("--out", default="runs/transfer")
     ap.add_argument("--transfer-run", default=None,
                     help="an existing `run --recipe transfer` folder of the task: skip step 1 and fine-tune its network")
@@ -61,10 +62,12 @@ def main() -> None:
     lines.append(row("none (one-shot)", summary(base / "eval" / "relation"), "goal image pair only"))
     lines.append(row("none (one-shot)", summary(base / "eval" / "delta")))
     pretrained = base / "train" / "checkpoint.pt"
-    for n in [int(v) for v in args.iterations.split(",") if v]:
+    sizes = [int(v) for v in args.iterations.split(",") if v]
+    scratch = sizes if args.scratch is None else [int(v) for v in args.scratch.split(",") if v]
+    for n in sizes:
         data = out / f"{args.task}_n{n}"
         sh("collect", "--task", args.task, "--iterations", str(n), "--unlabeled", str(n), "--out", str(data / "collect"))
-        variants = [("finetune", ["--init", str(pretrained)])] + ([("scratch", [])] if args.scratch else [])
+        variants = [("finetune", ["--init", str(pretrained)])] + ([("scratch", [])] if n in scratch else [])
         for name, extra in variants:
             folder = data / name
             t_train = sh("train", "--task", args.task, "--recipe", "finetune", "--dataset", str(data / "collect"),

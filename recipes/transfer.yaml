@@ -8,11 +8,13 @@ description: >
   Relation (one goal image pair) and Delta on the held-out task, 50 trials each.
 hold_out: true
 train:
+  # five tasks share the steps: with the default 600, held-out yaw error stayed at the
+  # predict-the-mean level (6.3 deg) and Delta inserted 0/20 on square_peg, a training task
   image_size: 64
   batch_size: 64
-  steps: 600
+  steps: 2400
   lr: 5.0e-4
-  eval_every: 100
+  eval_every: 200
 collect:
   workers: 2
 eval:
