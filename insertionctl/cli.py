@@ -129,7 +129,7 @@ def oracle(
     """Insert with the true hole and plug pose known: the physics check of a task."""
     from rich.progress import Progress
 
-    from insertionctl.evaluate.metrics import summarize
+    from insertionctl.evaluate.report import summarize_trials
     from insertionctl.files import write_json, write_jsonl, write_png
     from insertionctl.policy.oracle import run_oracle
     from insertionctl.sim.cell import SimCell, SimConfig
@@ -142,7 +142,7 @@ def oracle(
             results = run_oracle(cell, trials, seed=seed, lateral_offset=offset_mm * 1e-3,
                                  progress=lambda i: bar.advance(job))
         rows = [r.as_dict() for r in results]
-        summary = summarize(rows)
+        summary = summarize_trials(rows)
         if out_dir is not None:
             left, right = cell.render()
             write_png(out_dir / "last_trial_end.png", np.concatenate([left, right], axis=1))

@@ -85,6 +85,20 @@ def test_instability_is_raised_not_hidden():
             cell.move_to(target, timeout=2.0)
 
 
+def test_a_reset_after_a_penetration_starts_clean():
+    """The contact list is the last step's until the next collision pass: after a trial that
+    ended deep in the board, the next reset must not read that trial's contacts (it did, and
+    one unstable trial failed every later one at t = 0)."""
+    spec = load_task(resolve_task("square_peg"))
+    with SimCell(spec, cameras=False) as cell:
+        inside = Pose(cell.final_pose.position + np.array([0.004, 0.0, 0.004]), cell.final_pose.rotation)
+        with pytest.raises(SimulationUnstable, match="penetrates"):
+            cell.reset(inside)
+        cell.reset(cell.approach_pose(0.03))
+        cell.advance(0.05)
+        assert cell.insertion_error() > spec.socket.insertion_depth
+
+
 def test_cameras_see_different_views_of_the_plug(cell):
     cell.reset(cell.approach_pose(0.03))
     left, right = cell.render()

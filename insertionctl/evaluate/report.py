@@ -30,9 +30,10 @@ def summarize_trials(rows: list[dict]) -> dict:
         "peak_force_mean_n": stat([r["peak_force_n"] for r in rows], np.mean),
         "peak_force_median_n": stat([r["peak_force_n"] for r in rows], np.median),
         "peak_force_max_n": stat([r["peak_force_n"] for r in rows], np.max),
-        "mean_contact_force_n": stat([r["mean_contact_force_n"] for r in rows if r["contact_s"] > 0], np.mean),
-        "contact_mean_s": stat([r["contact_s"] for r in rows], np.mean),
-        "grip_drift_max_mm": stat([r["grip_drift_mm"] for r in rows], np.max),
+        # the oracle's trials carry no contact statistics
+        "mean_contact_force_n": stat([r["mean_contact_force_n"] for r in rows if r.get("contact_s", 0) > 0], np.mean),
+        "contact_mean_s": stat([r.get("contact_s") for r in rows], np.mean),
+        "grip_drift_max_mm": stat([r.get("grip_drift_mm") for r in rows], np.max),
         "errors": sum(1 for r in rows if r.get("error")),
     }
 

@@ -178,6 +178,10 @@ class SimCell:
         if self.bodies.lock is not None:
             pb.resetJointState(self.bodies.lock, 0, lock_angle, 0.0, physicsClientId=self.client)
         self._attach_plug(self.grip.plug_in_tcp())
+        # contact points are the last step's until the next collision pass: without this the
+        # stability check of the first tick read the previous episode's (an unstable trial
+        # then failed every later one at t = 0)
+        pb.performCollisionDetection(physicsClientId=self.client)
         self._steps = 0
         self._setpoints.reset(tcp)
         self._goal = tcp
