@@ -434,16 +434,21 @@ def eval_cmd(
         except KeyboardInterrupt:
             err.print(f"interrupted: finished trials kept in {out_dir}/trials.jsonl; re-run to resume", style="yellow")
             raise typer.Exit(EXIT_INTERRUPTED) from None
+    _print_summary(s, word)
+    out.print(f"wrote {out_dir}/trials.jsonl, summary.json, table.md" + (", goals/*.png" if "steps" in s else "")
+              + (", episodes/*.gif" if record else ""))
+
+
+def _print_summary(s: dict, word: str) -> None:
+    """One line per eval summary, and the per-step table of a multi-step run."""
     lo, hi = s["success_ci95"]
-    out.print(f"{spec.name} {policy}: {s['successes']}/{s['trials']} {word} ({100 * s['success_rate']:.1f}%, "
+    out.print(f"{s['task']} {s['policy']}: {s['successes']}/{s['trials']} {word} ({100 * s['success_rate']:.1f}%, "
               f"95% CI {100 * lo:.1f}-{100 * hi:.1f}%), mean time {s['time_mean_s']:.2f} s, "
               f"peak force mean {s['peak_force_mean_n']:.1f} N max {s['peak_force_max_n']:.1f} N, sim errors {s['errors']}")
     if "steps" in s:
         from insertionctl.evaluate.report import steps_table
 
         out.print(steps_table(s["steps"]).rstrip())
-    out.print(f"wrote {out_dir}/trials.jsonl, summary.json, table.md" + (", goals/*.png" if "steps" in s else "")
-              + (", episodes/*.gif" if record else ""))
 
 
 @app.command()
@@ -532,11 +537,4 @@ def run(
             except (OSError, json.JSONDecodeError):
                 s = None
         if s:
-            lo, hi = s["success_ci95"]
-            out.print(f"{s['task']} {s['policy']}: {s['successes']}/{s['trials']} ({100 * s['success_rate']:.1f}%, "
-                      f"CI {100 * lo:.1f}-{100 * hi:.1f}%), mean time {s['time_mean_s']:.2f} s, "
-                      f"peak force mean {s['peak_force_mean_n']:.1f} N")
-            if "steps" in s:
-                from insertionctl.evaluate.report import steps_table
-
-                out.print(steps_table(s["steps"]).rstrip())
+            _print_summary(s, "completed" if "steps" in s else "inserted")

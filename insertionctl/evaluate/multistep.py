@@ -16,14 +16,15 @@ under the turn cannot be switched by images (see tasks/lock_3step.yaml).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from insertionctl.evaluate.trials import (drive, force_stats, grip_of, inserted_far_enough, sample_start, trial_rng,
-                                          true_target, _grip_tuple)
+from insertionctl.evaluate.trials import (drive, force_stats, grip_of, inserted_far_enough, start_trial, trial_rng,
+                                          _grip_tuple)
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Observation
@@ -104,14 +105,20 @@ def stop_turning(cell: SimCell, settle: float = STOP_SETTLE) -> None:
     cell.advance(settle)
 
 
+def goal_observation(cell: SimCell) -> Observation:
+    """The final-state observation (plug inserted, nominal grasp): the Relation policy's goal
+    image pair, captured once per task as the paper pre-saves it."""
+    cell.reset(cell.final_pose)
+    cell.advance(0.1)
+    return cell.observe()
+
+
 def capture_goals(cell: SimCell) -> list[Observation]:
     """One goal observation per step, nominal grasp: the inserted plug, then the lock turned to
     each rotate step's cumulative angle by a ground-truth demonstration (the key pushes the
     cylinder, so the TCP is ahead of the lock by the key's play, as it will be in a trial)."""
     spec = cell.spec
-    cell.reset(cell.final_pose)
-    cell.advance(0.1)
-    goals = [cell.observe()]
+    goals = [goal_observation(cell)]
     hold = cell.pose()
     target = 0.0
     for step in spec.steps[1:]:
@@ -123,19 +130,12 @@ def capture_goals(cell: SimCell) -> list[Observation]:
 
 def save_goals(goals: list[Observation], folder: Path) -> list[Path]:
     """Each step's goal pair as a PNG (left | right), kept with the run's artifacts."""
-    from PIL import Image
-
-    from insertionctl.files import write_atomic
-    import io
+    from insertionctl.files import write_png
 
     folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for i, g in enumerate(goals):
-        buf = io.BytesIO()
-        Image.fromarray(np.concatenate([g.left, g.right], axis=1)).save(buf, format="PNG")
-        path = folder / f"goal_step{i}.png"
-        write_atomic(path, buf.getvalue())
-        paths.append(path)
+    paths = [folder / f"goal_step{i}.png" for i in range(len(goals))]
+    for g, path in zip(goals, paths):
+        write_png(path, np.concatenate([g.left, g.right], axis=1))
     return paths
 
 
@@ -241,17 +241,14 @@ class SequenceRunner:
         results: list[StepResult] = []
         offset, yaw, start_time = np.zeros(3), 0.0, 0.0
         try:
-            cell.reset(cell.approach_pose(0.05), grip)
-            start, offset, yaw = sample_start(cell, rng)
-            offset = start.position - true_target(cell).position
-            cell.reset(start, grip, lock_angle=0.0)
+            start, offset, yaw = start_trial(cell, rng, grip)
             policy.start(cell, start)
             start_time = cell.time
             step_forces: list[float] = []
             finished, _ = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), step_forces, recorder)
             forces += step_forces
             ok = cell.insertion_error() < ev.success_tolerance
-            sim0 = self.similarities[0](cell.observe()) if cell.renderer is not None else float("nan")
+            sim0 = self.similarities[0](cell.observe())
             results.append(_step_result(cell, 0, "insert", ok, cell.time - start_time, step_forces, sim0,
                                         "finished" if finished else "timeout", 0.0))
             target = 0.0
@@ -275,11 +272,7 @@ class SequenceRunner:
         rows = [asdict(r) for r in results]
         for i in range(len(results), len(spec.steps)):
             rows.append({"step": i, "kind": spec.steps[i].kind, "success": False, "outcome": "not_run"})
-        done = 0
-        for r in rows:
-            if not r["success"]:
-                break
-            done += 1
+        done = len(list(itertools.takewhile(lambda r: r["success"], rows)))
         peak, mean_contact, contact_s = force_stats(cell, forces)
         err = cell.insertion_error() * 1e3 if not error else float("nan")
         return SequenceTrial(trial, policy.name, not error and done == len(spec.steps), done, cell.time - start_time, peak,

@@ -15,15 +15,9 @@ POLICIES = ("oracle", "straight", "spiral", "delta", "relation")
 LEARNED = ("delta", "relation")
 
 
-def goal_observation(cell):
-    """The final-state observation (plug inserted, nominal grasp): the Relation policy's goal
-    image pair, captured once per task as the paper pre-saves it."""
-    cell.reset(cell.final_pose)
-    cell.advance(0.1)
-    return cell.observe()
-
-
-def build_policy(name: str, cell, checkpoint: Path | None = None, device: str = "cpu"):
+def build_policy(name: str, cell, model=None, goal=None):
+    """The policy `name`; a learned one runs `model` (a LearnedModel), Relation toward `goal`
+    (default: the final-state observation)."""
     from insertionctl.policy.baselines import SpiralPolicy, oracle_policy, straight_policy
     from insertionctl.policy.base import ResidualPolicy
 
@@ -37,35 +31,22 @@ def build_policy(name: str, cell, checkpoint: Path | None = None, device: str = 
         return SpiralPolicy(step, period=ex.step_period)
     if name not in LEARNED:
         raise ValueError(f"--policy: unknown policy {name!r} (choose from {', '.join(POLICIES)})")
-    if checkpoint is None:
+    if model is None:
         raise ValueError(f"--policy {name}: needs a trained checkpoint (--checkpoint)")
-    from insertionctl.policy.learned import LearnedModel, delta_corrector, relation_corrector
+    from insertionctl.policy.learned import delta_corrector, relation_corrector
 
-    model = LearnedModel(checkpoint, device)
     if name == "delta":
-        policy = ResidualPolicy("delta", delta_corrector(model), step)
-    else:
-        policy = ResidualPolicy("relation", relation_corrector(model, goal_observation(cell)), step)
-    policy.model = model
-    return policy
+        return ResidualPolicy("delta", delta_corrector(model), step)
+    from insertionctl.evaluate.multistep import goal_observation
 
-
-def camera_for(checkpoint: Path | None):
-    """Render at the resolution (and optics) the network was trained with."""
-    from insertionctl.sim.cameras import CameraConfig
-
-    if checkpoint is None:
-        return CameraConfig()
-    from insertionctl.learn.checkpoint import load_checkpoint
-
-    cam = load_checkpoint(checkpoint).get("camera") or {}
-    return CameraConfig(**cam) if cam else CameraConfig()
+    return ResidualPolicy("relation", relation_corrector(model, goal or goal_observation(cell)), step)
 
 
 def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path, checkpoint: Path | None = None,
              record: int = 0, regrasp: bool = False, progress=None, device: str = "cpu", insert_only: bool = False) -> dict:
     """N trials of one policy. A multi-step task runs its whole sequence (insert, then the
     turns, switched by image similarity) unless `insert_only`."""
+    from insertionctl.sim.cameras import CameraConfig
     from insertionctl.sim.cell import SimCell, SimConfig
 
     out = Path(out)
@@ -76,9 +57,23 @@ def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path
             "sequence": [s.kind for s in spec.steps] if sequence else ["insert"]}
     write_json(out / "resolved_spec.json", spec_dict(spec))
     started = time.time()
-    with SimCell(spec, SimConfig(cameras=camera_for(checkpoint)), cameras=needs_cameras) as cell:
-        policy = build_policy(policy_name, cell, checkpoint, device)
-        runner = _sequence_runner(cell, policy, checkpoint, device, out) if sequence else None
+    model = None
+    wants_model = policy_name in LEARNED or (sequence and spec.execution.similarity == "features")
+    if wants_model and checkpoint is not None:
+        from insertionctl.policy.learned import LearnedModel
+
+        model = LearnedModel(checkpoint, device)
+    # render at the resolution (and optics) the network was trained with
+    camera = CameraConfig(**model.camera) if model is not None and model.camera else CameraConfig()
+    with SimCell(spec, SimConfig(cameras=camera), cameras=needs_cameras) as cell:
+        goals = None
+        if sequence:
+            from insertionctl.evaluate.multistep import capture_goals, save_goals
+
+            goals = capture_goals(cell)
+            save_goals(goals, out / "goals")
+        policy = build_policy(policy_name, cell, model, goals[0] if goals else None)
+        runner = _sequence_runner(cell.spec, goals, model) if sequence else None
         rows = run_trials(cell, policy, trials, seed, out, regrasp, progress, record, runner)
     meta["wall_s"] = time.time() - started
     if not sequence:
@@ -90,16 +85,8 @@ def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path
     return write_summary(out, meta, rows, summarize_steps(rows, spec.steps))
 
 
-def _sequence_runner(cell, policy, checkpoint: Path | None, device: str, out: Path):
-    """Goal pairs captured in the cell (saved under out/goals) and the step-switching similarity."""
-    from insertionctl.evaluate.multistep import SequenceRunner, capture_goals, make_similarity, save_goals
+def _sequence_runner(spec: TaskSpec, goals, model):
+    """Steps switched by the similarity of the current view to each step's goal pair."""
+    from insertionctl.evaluate.multistep import SequenceRunner, make_similarity
 
-    kind = cell.spec.execution.similarity
-    model = getattr(policy, "model", None)
-    if kind == "features" and model is None and checkpoint is not None:
-        from insertionctl.policy.learned import LearnedModel
-
-        model = LearnedModel(checkpoint, device)
-    goals = capture_goals(cell)
-    save_goals(goals, out / "goals")
-    return SequenceRunner([make_similarity(kind, g, model) for g in goals])
+    return SequenceRunner([make_similarity(spec.execution.similarity, g, model) for g in goals])

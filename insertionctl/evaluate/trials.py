@@ -72,6 +72,17 @@ def sample_start(cell: SimCell, rng: np.random.Generator) -> tuple[Pose, np.ndar
     return Pose(final.position + np.r_[dxy, height], rot), np.r_[dxy, height], float(dyaw)
 
 
+def start_trial(cell: SimCell, rng: np.random.Generator, grip: Grip) -> tuple[Pose, np.ndarray, float]:
+    """Put the TCP at this trial's T holding the plug per `grip` (the lock, if any, at 0).
+    Returns T, its offset from where the plug really inserts (m), and its yaw error (rad).
+    The first reset, in free space, is what lets the true target account for the grip."""
+    cell.reset(cell.approach_pose(0.05), grip)
+    start, _, yaw = sample_start(cell, rng)
+    offset = start.position - true_target(cell).position
+    cell.reset(start, grip)
+    return start, offset, yaw
+
+
 def grip_of(cell: SimCell) -> Grip:
     """The grip as the plug now sits in the fingers: inverts `spec.frames.plug_in_tcp`,
     which is TOOL_DOWN * R(angle) * translate(-offset)."""
@@ -96,10 +107,7 @@ def run_trial(cell: SimCell, policy, trial: int, seed: int, grip: Grip, recorder
     steps = 0
     offset, yaw = np.zeros(3), 0.0
     try:
-        cell.reset(cell.approach_pose(0.05), grip)
-        start, offset, yaw = sample_start(cell, rng)
-        offset = start.position - true_target(cell).position
-        cell.reset(start, grip)
+        start, offset, yaw = start_trial(cell, rng, grip)
         policy.start(cell, start)
         start_time = cell.time
         finished, steps = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), forces, recorder)
