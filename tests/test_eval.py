@@ -67,6 +67,42 @@ def test_oracle_inserts_with_minimal_contact_straight_does_not(spec, tmp_path):
         np.allclose([r["start_yaw_deg"] for r in a], [r["start_yaw_deg"] for r in rows])
 
 
+def _keeps_twisting_in_the_hole(cell, spec):
+    """A corrector exact above the hole that, once the pins are 2 mm in, keeps asking for
+    1.5 deg more yaw, as the trained networks did while the peg entered (traced on square_peg)."""
+    from insertionctl.correction import correction
+    from insertionctl.policy.oracle import oracle_target
+
+    z_in = cell.final_pose.position[2] + spec.socket.insertion_depth - 0.002
+    twist = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, math.radians(-1.5)]
+    return lambda obs: correction(oracle_target(cell), obs.pose) if obs.pose.position[2] > z_in else twist
+
+
+@pytest.mark.parametrize("engaged_depth", [None, 0.002])
+def test_inside_the_hole_the_residual_step_only_lowers(spec, engaged_depth):
+    import dataclasses
+
+    from insertionctl.evaluate.trials import run_trial
+    from insertionctl.policy.base import ResidualPolicy
+
+    ex = dataclasses.replace(spec.execution, engaged_depth=engaged_depth)
+    s = dataclasses.replace(spec, execution=ex)
+    with SimCell(s, cameras=False) as cell:
+        policy = ResidualPolicy("twist", _keeps_twisting_in_the_hole(cell, s), ex.transition_radius / ex.lowering_rate,
+                                needs_images=False)
+        grip = sample_grip(s, np.random.default_rng(0))
+        trials = [run_trial(cell, policy, i, 0, grip) for i in range(2)]
+    if engaged_depth is None:
+        # Algorithm 2 as written: the twist goes through the wrist's stiffness into the walls
+        # and wedges the peg short of the bottom (or drives it into a wall)
+        assert not any(t.success for t in trials)
+        assert all(t.peak_force_n > 10.0 for t in trials)
+    else:
+        # past the engaged depth the step only lowers: the walls guide the peg in, lightly
+        assert all(t.success for t in trials)
+        assert all(t.peak_force_n < 5.0 for t in trials)
+
+
 def test_resume_continues_the_same_sequence(spec, tmp_path):
     whole = evaluate(spec, "oracle", 4, 5, tmp_path / "whole")
     evaluate(spec, "oracle", 2, 5, tmp_path / "part")

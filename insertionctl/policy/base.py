@@ -3,6 +3,13 @@
 `ResidualPolicy` is Algorithm 2's residual step for any corrector (a function from the
 observation to a 6-D correction Delta): NextPoint = Current + Delta + delta_z, where the z of
 Delta is dropped (z is lowered independently by R / Delta_Z per step).
+
+One addition to Algorithm 2: once the pin tips are `engaged_depth` inside the hole, the step
+only lowers. The hole's walls then hold x, y and yaw, and every residual correction the
+network still predicts becomes a force or a torque on them through the wrist's stiffness.
+0.3 deg of predicted yaw is 0.3 N m, which wedges a 12 mm square peg with about 50 N on
+two walls; measured on square_peg, networks that entered the hole then jammed half-way in
+(the paper-schedule network inserted 10/100 that way, 50/50 with the rule).
 """
 
 from __future__ import annotations
@@ -41,10 +48,18 @@ class ResidualPolicy:
     def start(self, cell, target: Pose) -> None:
         # the table height is prior knowledge: never command more than z_final below z0, so
         # the last step presses with K * z_final instead of driving the pins into the floor
-        self.z_floor = cell.final_pose.position[2] - cell.spec.execution.z_final
+        ex = cell.spec.execution
+        z0 = cell.final_pose.position[2]
+        self.z_floor = z0 - ex.z_final
+        # z0 (the same prior as the floor) plus the depth is the socket's top face
+        self.z_engaged = -np.inf if ex.engaged_depth is None else \
+            z0 + cell.spec.socket.insertion_depth - ex.engaged_depth
 
     def next_point(self, cell, obs: Observation) -> Pose:
-        delta = np.array(self.corrector(obs), dtype=float)
+        if obs.pose.position[2] < self.z_engaged:
+            delta = np.zeros(6)
+        else:
+            delta = np.array(self.corrector(obs), dtype=float)
         # z is controlled independently of the network: lowered by R / Delta_Z per step, and
         # by at most 60% of what is left above the floor, so the pins settle on the hole's
         # bottom instead of hitting it at full speed (measured: a 19 N spike otherwise)

@@ -250,6 +250,10 @@ class ExecutionDoc(_Doc):
     lowering_rate: Positive = Field(10.0, description="Algorithm 2 Delta_Z: each step lowers by R / Delta_Z.")
     z_final_mm: Positive = Field(0.5, description="Algorithm 2 z_final: finish when z - z_0 is below this (mm).")
     step_period_s: Positive = Field(0.08, description="Time between residual-policy steps (s); with R / Delta_Z it sets the lowering speed.")
+    engaged_depth_mm: NonNegative | None = Field(
+        2.0, description="Once the pin tips are this far below the socket's top face (by the known z_0), the residual step "
+                         "only lowers: it stops correcting x, y and orientation, and the walls guide the plug. null applies "
+                         "Delta all the way down, as Algorithm 2 is written (mm).")
     turn_rate_deg_s: Positive = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "

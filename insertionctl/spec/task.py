@@ -177,6 +177,7 @@ class Execution:
     similarity: Literal["ncc", "features"] = "ncc"  # how a view is compared with a step's goal view
     similarity_threshold: float = 0.95  # a rotate step is done at this similarity
     turn_overshoot: float = 0.5235987755982988  # rotate steps fail this far past the nominal angle (rad), 30 deg
+    engaged_depth: float | None = 0.002  # pins this far into the hole: only lower, no more Delta (m); None: never
 
 
 @dataclass(frozen=True)
