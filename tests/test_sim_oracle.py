@@ -43,19 +43,38 @@ def test_negative_control_stays_out_and_is_felt(cell):
         assert r.peak_force_n < 60.0  # bounded by the impedance clip, not a crash into the board
 
 
-def test_gap_to_walls_equals_clearance(cell):
-    """Plug centred 2 mm above full insertion: the nearest wall is exactly the clearance away."""
-    if cell.spec.name == "ac_2pin":
-        # Known defect, tracked: PyBullet reports 0.198 mm instead of 0.400 mm between the second
-        # blade (a plug link) and one wall box, although the geometry has no intrusion (checked
-        # with intersect_convex). Remove this xfail once the cause is found.
-        pytest.xfail("second-blade gap reads 0.2 mm short in PyBullet; geometry is exact")
+def _touches(cell, plug_pose: Pose) -> bool:
+    """Whether contact generation (distance threshold 0, what the solver acts on) finds any
+    plug-wall point with the plug at `plug_pose`."""
     c = cell.client
-    lifted = cell.inserted_plug @ Pose(np.array([0.0, 0.0, 0.002]), np.eye(3))
-    cell.reset(cell.approach_pose(0.05))
-    set_body_pose(c, cell.bodies.plug, lifted)
+    set_body_pose(c, cell.bodies.plug, plug_pose)
     pb.performCollisionDetection(physicsClientId=c)
     others = list(cell.bodies.board) + ([cell.bodies.lock] if cell.bodies.lock is not None else [])
-    dists = [p[8] for body in others for p in pb.getClosestPoints(cell.bodies.plug, body, 0.01, physicsClientId=c)]
-    gap = min(dists)
-    assert abs(gap - cell.spec.plug.clearance) < 1e-4, f"gap {gap * 1e3:.3f} mm vs clearance {cell.spec.plug.clearance * 1e3:.3f} mm"
+    return any(pb.getClosestPoints(cell.bodies.plug, body, 0.0, physicsClientId=c) for body in others)
+
+
+def test_gap_to_walls_equals_clearance(cell):
+    """Plug 2 mm above full insertion: it moves exactly the clearance each way (+-x, +-y)
+    before the walls touch it.
+
+    Measured as travel to first contact rather than as `getClosestPoints` at a positive
+    threshold. That query read 0.198 mm instead of 0.400 mm between ac_2pin's second blade
+    and one wall box, with a tilted normal, and -0.10 mm at 0.3 mm of travel, where contact
+    generation (threshold 0) finds no point at all. Contact generation touches at 0.40 mm
+    exactly, as the geometry says."""
+    lifted = cell.inserted_plug @ Pose(np.array([0.0, 0.0, 0.002]), np.eye(3))
+    cell.reset(cell.approach_pose(0.05))
+    clearance = cell.spec.plug.clearance
+    assert not _touches(cell, lifted)
+    for direction in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]):
+        u = np.array(direction, dtype=float)
+        free, stuck = 0.0, 3.0 * clearance
+        assert _touches(cell, lifted @ Pose(stuck * u, np.eye(3))), f"no wall within {stuck * 1e3:.2f} mm along {direction}"
+        for _ in range(20):  # bisection to about 1 um
+            mid = 0.5 * (free + stuck)
+            if _touches(cell, lifted @ Pose(mid * u, np.eye(3))):
+                stuck = mid
+            else:
+                free = mid
+        assert abs(free - clearance) < 2e-5, \
+            f"travel {free * 1e3:.3f} mm along {direction} vs clearance {clearance * 1e3:.3f} mm"
