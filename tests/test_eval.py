@@ -158,6 +158,21 @@ eval: {policies: [default, oracle], trials: 2, record: 1}
 """
 
 
+def test_report_plots_runs_that_never_or_always_succeed(tmp_path):
+    """0/100 gives a Wilson lower bound of about 3e-18, not 0: the error bar below the bar
+    must not come out negative (matplotlib refuses it, and `report` crashed on usb straight)."""
+    from insertionctl.evaluate.report import plot_runs, summarize_trials
+
+    row = {"time_s": 1.0, "peak_force_n": 2.0, "mean_contact_force_n": 1.0, "contact_s": 0.5}
+    summaries = []
+    for policy, ok in (("never", False), ("always", True)):
+        s = summarize_trials([{**row, "success": ok} for _ in range(100)])
+        summaries.append({**s, "task": "t", "policy": policy})
+    assert summaries[0]["success_ci95"][0] != 0.0 or summaries[1]["success_ci95"][1] != 1.0
+    path = plot_runs(summaries, tmp_path / "report.png")
+    assert path.exists() and path.stat().st_size > 1000
+
+
 def test_plan_reuses_up_to_date_stages_and_reruns_stale_ones(spec, tmp_path):
     path = tmp_path / "tiny.yaml"
     path.write_text(TINY)

@@ -105,8 +105,9 @@ def plot_runs(summaries: list[dict], out: Path) -> Path:
     for j, pol in enumerate(policies):
         by = {s["task"]: s for s in summaries if s["policy"] == pol}
         rate = [100 * by[t]["success_rate"] if t in by else np.nan for t in tasks]
-        lo = [100 * (by[t]["success_rate"] - by[t]["success_ci95"][0]) if t in by else 0 for t in tasks]
-        hi = [100 * (by[t]["success_ci95"][1] - by[t]["success_rate"]) if t in by else 0 for t in tasks]
+        # clipped at 0: at 0% or 100% the Wilson bound and the rate differ by rounding only
+        lo = [max(0.0, 100 * (by[t]["success_rate"] - by[t]["success_ci95"][0])) if t in by else 0 for t in tasks]
+        hi = [max(0.0, 100 * (by[t]["success_ci95"][1] - by[t]["success_rate"])) if t in by else 0 for t in tasks]
         tm = [by[t]["time_mean_s"] if t in by else np.nan for t in tasks]
         a1.bar(x + j * width, rate, width, yerr=[lo, hi], capsize=3, label=pol)
         a2.bar(x + j * width, tm, width, label=pol)
