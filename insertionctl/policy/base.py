@@ -7,9 +7,10 @@ Delta is dropped (z is lowered independently by R / Delta_Z per step).
 One addition to Algorithm 2: once the pin tips are `engaged_depth` inside the hole, the step
 only lowers. The hole's walls then hold x, y and yaw, and every residual correction the
 network still predicts becomes a force or a torque on them through the wrist's stiffness.
-0.3 deg of predicted yaw is 0.3 N m, which wedges a 12 mm square peg with about 50 N on
-two walls; measured on square_peg, networks that entered the hole then jammed half-way in
-(the paper-schedule network inserted 10/100 that way, 50/50 with the rule).
+Traced on square_peg: the networks predicted up to 2.5 deg of yaw while the peg entered and
+wedged it half-way in (the paper-schedule network: 6/50, 50/50 with the rule on the same
+seeds). A corrector that keeps asking for 1.5 deg in the hole wedges the peg every time;
+one asking for 0.3 deg does not.
 """
 
 from __future__ import annotations
