@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 
-
 def wilson_interval(successes: int, trials: int, z: float = 1.959963984540054) -> tuple[float, float]:
     """95% Wilson score interval of a success rate (the normal interval misbehaves near 0 and 1)."""
     if trials == 0:
