@@ -234,8 +234,11 @@ Step = Annotated[Union[InsertStep, RotateStep], Field(discriminator="kind")]
 
 
 class CollectionDoc(_Doc):
-    r0_mm: Positive = Field(10.0, description="Algorithm 1 r_0: position std of the random targets (mm).")
-    theta0_deg: NonNegative = Field(10.0, description="Algorithm 1 theta_0: std of the random targets' rotation about the tool axis (deg).")
+    # the paper's r_0 = 10 mm and theta_0 = 10 deg are "maximum" values; as the std they put the
+    # median board-touching sample 8.5 mm from the hole, beyond the +-5 mm execution starts from
+    # (README, Architecture: measured on square_peg, 90/100 -> 100/100 inserted at 5 mm / 5 deg)
+    r0_mm: Positive = Field(5.0, description="Algorithm 1 r_0: position std of the random targets (mm); the paper's maximum of 10 mm read as 2 std.")
+    theta0_deg: NonNegative = Field(5.0, description="Algorithm 1 theta_0: std of the random targets' rotation about the tool axis (deg); the paper's maximum of 10 deg read as 2 std.")
     tilt0_deg: NonNegative = Field(0.0, description="Std of the random targets' tilt about the tool x and y axes (deg); the paper draws all three angles with theta_0, see README.")
     z_max_mm: Positive = Field(50.0, description="Algorithm 1 z_max: maximum height of T_high above z_0 (mm).")
     iterations: int = Field(150, gt=0, description="Algorithm 1 N_tau: number of backward-learning iterations.")
