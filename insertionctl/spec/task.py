@@ -154,8 +154,8 @@ class Step:
 class Collection:
     """Algorithm 1 parameters (General Backward Learning)."""
 
-    r0: float = 0.010  # position std of the random targets (m)
-    theta0: float = 0.17453292519943295  # angle std of the random targets (rad), 10 deg
+    r0: float = 0.005  # position std of the random targets (m); the paper's 10 mm maximum as 2 std
+    theta0: float = 0.08726646259971647  # angle std of the random targets (rad), 5 deg
     z_max: float = 0.050  # maximum height above z0 of T_high (m)
     iterations: int = 150  # N_tau
     t_max: float = 1.0  # reaching time budget per target (s)
