@@ -61,6 +61,11 @@ def test_oracle_inserts_with_minimal_contact_straight_does_not(spec, tmp_path):
     assert straight["successes"] <= 1 and straight["peak_force_mean_n"] > 2.0
     rows = read_trials(tmp_path / "straight" / "trials.jsonl")
     assert len(rows) == 4 and all(r["time_s"] >= spec.evaluation.timeout - 0.1 for r in rows if not r["success"])
+    # the final yaw error: the oracle's within what the walls allow; straight keeps its start's,
+    # give or take the grasp's angle and the turn friction gives it on the board
+    assert all(abs(r["yaw_error_deg"]) < 1.0 for r in read_trials(tmp_path / "oracle" / "trials.jsonl"))
+    assert all(abs(r["yaw_error_deg"] - r["start_yaw_deg"]) < 2.0 for r in rows)
+    assert max(abs(r["start_yaw_deg"]) for r in rows) > 1.5
     # the same seeds give both policies the same start targets
     a = read_trials(tmp_path / "oracle" / "trials.jsonl")
     assert [r["start_offset_mm"][:2] for r in a] != [] and \

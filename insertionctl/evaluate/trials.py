@@ -44,6 +44,7 @@ class Trial:
     finished: bool  # Algorithm 2's own finish flag (z < z_final) was reached
     grip: tuple[float, ...]  # plug-in-TCP grip after the trial: offset x y z (m), angle r p y (rad)
     error: str = ""
+    yaw_error_deg: float = float("nan")  # plug about the hole axis at the end, from inserted
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -116,7 +117,8 @@ def run_trial(cell: SimCell, policy, trial: int, seed: int, grip: Grip, recorder
         return Trial(trial, policy.name, bool(err < ev.success_tolerance), cell.time - start_time, steps, peak,
                      mean_contact, contact_s, err * 1e3, cell.lateral_error() * 1e3,
                      tuple(float(v) * 1e3 for v in offset), math.degrees(yaw),
-                     cell.grip_drift() * 1e3, finished, _grip_tuple(grip_of(cell)))
+                     cell.grip_drift() * 1e3, finished, _grip_tuple(grip_of(cell)),
+                     yaw_error_deg=math.degrees(cell.yaw_error()))
     except (SimulationError, RobotError) as exc:
         return Trial(trial, policy.name, False, cell.time - start_time, steps, float(max(forces, default=0.0)), 0.0, 0.0,
                      float("nan"), float("nan"), tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),

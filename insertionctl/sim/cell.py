@@ -271,6 +271,11 @@ class SimCell:
         rel = self.inserted_plug.inverse() @ self.plug_pose()
         return float(np.hypot(rel.position[0], rel.position[1]))
 
+    def yaw_error(self) -> float:
+        """Angle (rad) of the plug about the hole axis, from where it sits fully inserted."""
+        r = (self.inserted_plug.inverse() @ self.plug_pose()).rotation
+        return float(np.arctan2(r[1, 0], r[0, 0]))
+
     def lock_angle(self) -> float:
         if self.bodies.lock is None:
             raise ValueError(f"task {self.spec.name!r} has no lock")
