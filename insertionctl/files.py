@@ -8,6 +8,12 @@ import tempfile
 from pathlib import Path
 
 
+def artifact_file(path: Path, name: str) -> Path:
+    """`path` itself, or `path / name` when `path` is a stage's folder (e.g. runs/usb/train)."""
+    path = Path(path)
+    return path / name if path.is_dir() else path
+
+
 def write_atomic(path: Path, data: bytes) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -30,6 +30,7 @@ import numpy as np
 from typing import TYPE_CHECKING
 
 from insertionctl.collect.targets import KINDS
+from insertionctl.files import artifact_file
 
 if TYPE_CHECKING:  # the simulator is not needed to read a dataset
     from insertionctl.collect.episode import IterationRecord
@@ -118,9 +119,7 @@ def open_dataset(path: Path) -> Dataset:
     """Check that `path` is a dataset this package wrote; raise DatasetError with one line if not."""
     import h5py
 
-    path = Path(path)
-    if path.is_dir():
-        path = path / "dataset.h5"
+    path = artifact_file(path, "dataset.h5")
     if not path.is_file():
         raise DatasetError(f"{path}: no such dataset file")
     try:

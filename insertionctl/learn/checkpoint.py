@@ -14,7 +14,7 @@ from pathlib import Path
 
 import torch
 
-from insertionctl.files import write_atomic
+from insertionctl.files import artifact_file, write_atomic
 
 FORMAT = "insertionctl-checkpoint"
 VERSION = 1
@@ -31,9 +31,7 @@ def save_checkpoint(path: Path, payload: dict) -> None:
 
 
 def load_checkpoint(path: Path, map_location="cpu") -> dict:
-    path = Path(path)
-    if path.is_dir():
-        path = path / "checkpoint.pt"
+    path = artifact_file(path, "checkpoint.pt")
     if not path.is_file():
         raise CheckpointError(f"{path}: no such checkpoint file")
     try:
