@@ -17,9 +17,7 @@ board:
   color: light_grey
 
 socket:
-  # grey, as the nickel-plated shell of a real receptacle: a black shell hid its black opening
-  # from the wrist cameras, and Delta inserted 69/100 against 91/100 with grey (same seeds)
-  color: grey
+  color: black
   holes:
     - profile: {kind: rectangle, width_mm: 12.5, height_mm: 4.6}
       depth_mm: 12
