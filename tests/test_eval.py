@@ -6,6 +6,7 @@ import json
 import math
 import subprocess
 import sys
+from functools import partialmethod
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ from insertionctl.evaluate.runner import evaluate
 from insertionctl.evaluate.trials import grip_of, read_trials, sample_start
 from insertionctl.learn.recipe import load_recipe
 from insertionctl.pipeline import plan
+from insertionctl.sim import cameras
 from insertionctl.sim.cell import SimCell, sample_grip
 from insertionctl.sim.exceptions import SimulationUnstable
 from insertionctl.spec import load_task, resolve_task
@@ -178,7 +180,7 @@ def test_report_plots_runs_that_never_or_always_succeed(tmp_path):
     assert path.exists() and path.stat().st_size > 1000
 
 
-def test_plan_reuses_up_to_date_stages_and_reruns_stale_ones(spec, tmp_path):
+def test_plan_reuses_up_to_date_stages_and_reruns_stale_ones(spec, tmp_path, monkeypatch):
     path = tmp_path / "tiny.yaml"
     path.write_text(TINY)
     recipe = load_recipe(path)
@@ -194,6 +196,10 @@ def test_plan_reuses_up_to_date_stages_and_reruns_stale_ones(spec, tmp_path):
     assert status == {"collect": "reuse", "train": "stale", "eval:delta": "stale", "eval:oracle": "reuse"}
     forced = {s.name: s.status for s in plan(spec, recipe, tmp_path / "run", {"collect"})}
     assert forced["collect"] == "forced" and forced["train"] == "stale" and forced["eval:oracle"] == "reuse"
+    # a dataset rendered by another camera rig is stale, and so is everything trained on it
+    monkeypatch.setattr(cameras.CameraConfig, "__init__", partialmethod(cameras.CameraConfig.__init__, distance=0.2))
+    moved = {s.name: s.status for s in plan(spec, recipe, tmp_path / "run")}
+    assert moved == {"collect": "stale", "train": "stale", "eval:delta": "stale", "eval:oracle": "reuse"}
 
 
 def test_run_end_to_end_then_reuse(tmp_path):
