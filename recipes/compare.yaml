@@ -11,6 +11,8 @@ train:
   steps: 600
   lr: 5.0e-4
   eval_every: 100
+  loss_weights: {contrastive: 0.0, delta: 1.0, relation: 1.0}
+  augment: {regression: 1.0, erase: 0.0, random_conv: 0.0}
 collect:
   workers: 2
 eval:

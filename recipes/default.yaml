@@ -1,15 +1,17 @@
-# The default recipe: trains in about 10 minutes on 2 CPU cores at 64 px.
+# The default recipe: trains in about 7 minutes on 2 CPU cores at 64 px.
 name: default
 description: >
-  Laptop-CPU schedule. One network, all three losses (contrastive + Delta + Relation) with the
-  paper's augmentations, batch 64 sharing one augmentation draw.
+  Laptop-CPU schedule. One network with the Delta and Relation losses, batch 64 sharing one
+  augmentation draw. The contrastive term, erase and random convolution are off: in this
+  simulation they kept the network from learning yaw (README, "Architecture"); the paper
+  recipe has them.
 train:
   image_size: 64
   batch_size: 64
   steps: 600
   lr: 5.0e-4
   eval_every: 100
-  loss_weights: {contrastive: 1.0, delta: 1.0, relation: 1.0}
-  augment: {regression: 1.0, contrastive: 1.0}
+  loss_weights: {contrastive: 0.0, delta: 1.0, relation: 1.0}
+  augment: {regression: 1.0, erase: 0.0, random_conv: 0.0}
 collect:
   workers: 2

@@ -44,12 +44,31 @@ def test_shipped_recipes_load():
     default, paper = load_recipe(resolve_recipe("default")), load_recipe(resolve_recipe("paper"))
     assert default.train.batch_size == paper.train.batch_size == 64
     assert paper.train.steps == 1500 and paper.collect.iterations == 150
+    # the paper's contrastive term, erase and random convolution: recipe switches the default turns off
+    t, p = default.train, paper.train
+    assert (t.loss_weights.contrastive, t.augment_erase, t.augment_random_conv) == (0.0, 0.0, 0.0)
+    assert (p.loss_weights.contrastive, p.augment_erase, p.augment_random_conv) == (1.0, 0.5, 0.25)
+    assert p.augment_contrastive_rotation_deg == 30.0
+    # `compare` must train exactly what `default` trains, or its run folder would not reuse default's
+    assert load_recipe(resolve_recipe("compare")).train == t
+
+
+def test_recipe_augment_switches_reach_the_augmentations(dataset, tmp_path):
+    off = Trainer(_recipe(augment_contrastive_rotation_deg=0.0), [dataset], tmp_path / "off")
+    assert off.reg_aug.erase_prob == off.reg_aug.random_conv_prob == off.con_aug.erase_prob == 0.0
+    assert off.con_aug.rotate_deg == off.reg_aug.rotate_deg == 0.0
+    on = Trainer(_recipe(augment_erase=0.5, augment_random_conv=0.25, augment_contrastive_rotation_deg=30.0),
+                 [dataset], tmp_path / "on")
+    assert (on.reg_aug.erase_prob, on.reg_aug.random_conv_prob, on.con_aug.erase_prob) == (0.5, 0.25, 0.5)
+    assert on.con_aug.rotate_deg == 30.0 and on.reg_aug.rotate_deg == 0.0
+    assert on.fingerprint != off.fingerprint  # a checkpoint made without them does not resume with them
 
 
 @pytest.mark.parametrize("text, field", [
     ("name: r\ntrain: {stepz: 3}\n", "train.stepz: unknown key"),
     ("name: r\ntrain: {lr: -1}\n", "train.lr"),
     ("name: r\ntrain: {loss_weights: {delta: x}}\n", "train.loss_weights.delta"),
+    ("name: r\ntrain: {augment: {erase: 1.5}}\n", "train.augment.erase"),
     ("train: {}\n", "name"),
 ])
 def test_bad_recipe_is_one_line_naming_file_and_field(tmp_path, text, field):

@@ -69,7 +69,7 @@ class AugmentConfig:
                              f"got {self.erase_max_area}")
 
 
-def regression_preset(size: int) -> AugmentConfig:
+def regression_preset(size: int, erase_prob: float = 0.5, random_conv_prob: float = 0.25) -> AugmentConfig:
     """Delta / Relation losses: resize, mild crop, colour jitter, small shift, erase, random conv.
 
     No rotation by default: an image rotation is not a turn of the tool (the cameras look at
@@ -77,19 +77,25 @@ def regression_preset(size: int) -> AugmentConfig:
     yaw error stayed at the predict-the-mean level with it (measured: 6.2 deg vs 1.6 deg
     without, 300 steps at 32 px). The crop is kept mild for the same reason: zooming by s
     scales every apparent offset by s.
+
+    Erase and random convolution are the paper's; the default recipe turns both off
+    (`train.augment.erase`, `random_conv`): with them usb's yaw was not learned even on the
+    training rows (held-out 3.25 deg against 3.45 for the mean), without them it fell to
+    1.32 deg (Delta loss alone, 300 steps, same data). usb's yaw shows only as a sub-pixel
+    skew of the receptacle's edges.
     """
     return AugmentConfig(
         size=size, crop_scale=(0.9, 1.0), crop_ratio=(0.95, 1.05), translate=0.03, rotate_deg=0.0,
         brightness=0.3, contrast=0.3, saturation=0.3, channel_gain=0.1,
-        erase_prob=0.5, erase_max_area=0.1, random_conv_prob=0.25,
+        erase_prob=erase_prob, erase_max_area=0.1, random_conv_prob=random_conv_prob,
     )
 
 
-def contrastive_preset(size: int) -> AugmentConfig:
+def contrastive_preset(size: int, erase_prob: float = 0.5, rotate_deg: float = 30.0) -> AugmentConfig:
     """Contrastive loss: RandomResizedCrop, strong shift, strong rotation, erase; no colour change."""
     return AugmentConfig(
-        size=size, crop_scale=(0.4, 1.0), crop_ratio=(3 / 4, 4 / 3), translate=0.2, rotate_deg=30.0,
-        erase_prob=0.5, erase_max_area=0.2,
+        size=size, crop_scale=(0.4, 1.0), crop_ratio=(3 / 4, 4 / 3), translate=0.2, rotate_deg=rotate_deg,
+        erase_prob=erase_prob, erase_max_area=0.2,
     )
 
 

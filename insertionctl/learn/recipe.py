@@ -34,6 +34,12 @@ class LossWeightsDoc(_Doc):
 class AugmentDoc(_Doc):
     regression: float = Field(1.0, ge=0, le=2, description="Strength of the Delta/Relation augmentations (0 = off, 1 = preset).")
     contrastive: float = Field(1.0, ge=0, le=2, description="Strength of the contrastive augmentations (0 = off, 1 = preset).")
+    erase: float = Field(0.5, ge=0, le=1, description="Chance per batch that one box of every image is erased, in the "
+                                                      "regression and contrastive views (the paper's augmentation).")
+    contrastive_rotation_deg: float = Field(30.0, ge=0, le=180, description="Largest rotation of the contrastive views "
+                                                                            "either way (deg; the paper's strong rotation).")
+    random_conv: float = Field(0.25, ge=0, le=1, description="Chance per batch of a random 3x3 colour convolution in the "
+                                                             "regression views (the paper's augmentation).")
 
 
 class TrainDoc(_Doc):
@@ -112,6 +118,9 @@ class TrainSettings:
     loss_weights: LossWeights = field(default_factory=LossWeights)
     augment_regression: float = 1.0
     augment_contrastive: float = 1.0
+    augment_erase: float = 0.5
+    augment_random_conv: float = 0.25
+    augment_contrastive_rotation_deg: float = 30.0
     cache_mb: int = 2048
     device: str = "auto"
     threads: int = 0
@@ -182,7 +191,8 @@ def load_recipe(path: str | Path) -> Recipe:
         t.image_size, t.batch_size, t.steps, t.lr, t.weight_decay, t.warmup_steps, t.seed, t.val_fraction,
         t.eval_every, t.goal_pair_fraction, t.momentum,
         LossWeights(t.loss_weights.contrastive, t.loss_weights.delta, t.loss_weights.relation),
-        t.augment.regression, t.augment.contrastive, t.cache_mb, t.device, t.threads)
+        t.augment.regression, t.augment.contrastive, t.augment.erase, t.augment.random_conv,
+        t.augment.contrastive_rotation_deg, t.cache_mb, t.device, t.threads)
     c = doc.collect
     v = doc.eval
     return Recipe(doc.name, doc.description, tuple(doc.tasks), doc.hold_out, train,

@@ -89,8 +89,9 @@ class Trainer:
         if init is not None:
             self._load_init(Path(init))
         self.opt = torch.optim.AdamW(self.model.trainable_parameters(), lr=t.lr, weight_decay=t.weight_decay)
-        self.reg_aug = scaled(regression_preset(t.image_size), t.augment_regression)
-        self.con_aug = scaled(contrastive_preset(t.image_size), t.augment_contrastive)
+        self.reg_aug = scaled(regression_preset(t.image_size, t.augment_erase, t.augment_random_conv), t.augment_regression)
+        self.con_aug = scaled(contrastive_preset(t.image_size, t.augment_erase, t.augment_contrastive_rotation_deg),
+                              t.augment_contrastive)
         self.gen = torch.Generator().manual_seed(t.seed)
         self.rng = np.random.default_rng(t.seed)
         self.step = 0
