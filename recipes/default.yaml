@@ -1,4 +1,4 @@
-# The default recipe: trains in about 7 minutes on 2 CPU cores at 64 px.
+# The default recipe: trains in about 6 minutes on 2 CPU cores at 64 px.
 name: default
 description: >
   Laptop-CPU schedule. One network with the Delta and Relation losses, batch 64 sharing one

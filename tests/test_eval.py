@@ -6,7 +6,7 @@ import json
 import math
 import subprocess
 import sys
-from functools import partialmethod
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -197,7 +197,7 @@ def test_plan_reuses_up_to_date_stages_and_reruns_stale_ones(spec, tmp_path, mon
     forced = {s.name: s.status for s in plan(spec, recipe, tmp_path / "run", {"collect"})}
     assert forced["collect"] == "forced" and forced["train"] == "stale" and forced["eval:oracle"] == "reuse"
     # a dataset rendered by another camera rig is stale, and so is everything trained on it
-    monkeypatch.setattr(cameras.CameraConfig, "__init__", partialmethod(cameras.CameraConfig.__init__, distance=0.2))
+    monkeypatch.setattr(cameras, "CameraConfig", partial(cameras.CameraConfig, distance=0.2))
     moved = {s.name: s.status for s in plan(spec, recipe, tmp_path / "run")}
     assert moved == {"collect": "stale", "train": "stale", "eval:delta": "stale", "eval:oracle": "reuse"}
 
