@@ -11,3 +11,5 @@ train:
   lr: 2.0e-4
   warmup_steps: 0
   eval_every: 50
+  loss_weights: {contrastive: 0.0, delta: 1.0, relation: 1.0}
+  augment: {regression: 1.0, erase: 0.0, random_conv: 0.0}

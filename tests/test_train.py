@@ -51,6 +51,10 @@ def test_shipped_recipes_load():
     assert p.augment_contrastive_rotation_deg == 30.0
     # `compare` must train exactly what `default` trains, or its run folder would not reuse default's
     assert load_recipe(resolve_recipe("compare")).train == t
+    # transfer and fine-tuning train the default's terms: with the paper's, yaw (and one-shot) failed
+    for name in ("transfer", "finetune"):
+        r = load_recipe(resolve_recipe(name)).train
+        assert (r.loss_weights, r.augment_erase, r.augment_random_conv) == (t.loss_weights, 0.0, 0.0), name
 
 
 def test_recipe_augment_switches_reach_the_augmentations(dataset, tmp_path):
