@@ -15,7 +15,7 @@ import torch
 from insertionctl.collect.runner import CollectSettings, collect
 from insertionctl.learn.checkpoint import CheckpointError, load_checkpoint
 from insertionctl.learn.recipe import RecipeError, load_recipe, resolve_recipe
-from insertionctl.learn.trainer import Trainer, pick_device
+from insertionctl.learn.trainer import Trainer, pick_device, validation_table
 from insertionctl.sim.cameras import CameraConfig
 from insertionctl.sim.cell import SimConfig
 from insertionctl.spec import load_task, resolve_task
@@ -94,6 +94,19 @@ def test_relation_partners_are_same_task_or_that_tasks_goal(dataset, tmp_path):
     assert 5 < goal.sum() < 35  # about half go to the goal
     assert np.all(partners[goal] - 40 == tasks[goal])
     assert np.all(tasks[partners[~goal]] == tasks[~goal]) and np.all(partners[~goal] != labeled[~goal])
+
+
+def test_validation_reports_each_task_of_a_multi_task_network(dataset, tmp_path):
+    tr = Trainer(_recipe(val_fraction=0.25), [dataset, dataset], tmp_path)
+    v = tr.evaluate()
+    per = v["per_task"]
+    assert [t["task"] for t in per] == tr.data.tasks and sum(t["samples"] for t in per) == v["samples"]
+    # each row is that task's held-out rows alone, not the pooled figure repeated
+    alone = tr.evaluate(tr.data.val[tr.data.val[:, 0] == 1])
+    assert per[1]["delta"] == pytest.approx(alone["delta"], rel=1e-4) and per[1]["samples"] == alone["samples"]
+    table = validation_table({**v, "step": 0})
+    assert "Delta per task" in table and table.count("| square_peg (") == 2
+    assert "per_task" not in Trainer(_recipe(val_fraction=0.25), [dataset], tmp_path / "one").evaluate()
 
 
 def test_validation_split_is_by_iteration(dataset, tmp_path):

@@ -293,6 +293,13 @@ class Trainer:
             "units": dict(zip(AXES, UNITS)),
         }
         report["delta_ratio_to_baseline"] = {a: report["delta"][a] / max(report["delta_mean_baseline"][a], 1e-12) for a in AXES}
+        if len(self.data.tasks) > 1:
+            # pooled medians hide a task the network has not learned (say, one whose yaw is
+            # invisible beside four whose yaw is learned); the per-task rows show it
+            report["per_task"] = [
+                {"task": name, "samples": int(m.sum()), "delta": med(pred[m] - true[m]),
+                 "delta_mean_baseline": med(mean - true[m])}
+                for i, name in enumerate(self.data.tasks) if (m := tasks == i).any()]
         return report
 
     # ------------------------------------------------------------------ the loop
@@ -357,4 +364,10 @@ def validation_table(v: dict) -> str:
     head = "| median abs error | " + " | ".join(f"{a} ({u})" for a, u in zip(AXES, UNITS)) + " |\n"
     head += "|---" * (len(AXES) + 1) + "|\n"
     body = "".join(f"| {name} | " + " | ".join(f"{v[key][a]:.2f}" for a in AXES) + " |\n" for name, key in rows if key in v)
-    return f"Held-out samples: {v.get('samples')} (step {v.get('step')})\n\n" + head + body
+    text = f"Held-out samples: {v.get('samples')} (step {v.get('step')})\n\n" + head + body
+    if v.get("per_task"):
+        text += "\nDelta per task (mean baseline in brackets)\n\n" + head.replace("median abs error", "task (samples)")
+        text += "".join(f"| {t['task']} ({t['samples']}) | "
+                        + " | ".join(f"{t['delta'][a]:.2f} ({t['delta_mean_baseline'][a]:.2f})" for a in AXES) + " |\n"
+                        for t in v["per_task"])
+    return text
