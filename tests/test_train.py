@@ -98,12 +98,14 @@ def test_relation_partners_are_same_task_or_that_tasks_goal(dataset, tmp_path):
 
 def test_validation_reports_each_task_of_a_multi_task_network(dataset, tmp_path):
     tr = Trainer(_recipe(val_fraction=0.25), [dataset, dataset], tmp_path)
-    v = tr.evaluate()
+    val = tr.data.val
+    # both tasks read one dataset, so give task 1 only three rows: its row must be those alone
+    first, second = val[val[:, 0] == 0], val[val[:, 0] == 1][:3]
+    v = tr.evaluate(np.concatenate([first, second]))
     per = v["per_task"]
-    assert [t["task"] for t in per] == tr.data.tasks and sum(t["samples"] for t in per) == v["samples"]
-    # each row is that task's held-out rows alone, not the pooled figure repeated
-    alone = tr.evaluate(tr.data.val[tr.data.val[:, 0] == 1])
-    assert per[1]["delta"] == pytest.approx(alone["delta"], rel=1e-4) and per[1]["samples"] == alone["samples"]
+    assert [t["task"] for t in per] == tr.data.tasks and [t["samples"] for t in per] == [len(first), 3]
+    for t, rows in zip(per, (first, second)):
+        assert t["delta"] == pytest.approx(tr.evaluate(rows)["delta"], rel=1e-4)
     table = validation_table({**v, "step": 0})
     assert "Delta per task" in table and table.count("| square_peg (") == 2
     assert "per_task" not in Trainer(_recipe(val_fraction=0.25), [dataset], tmp_path / "one").evaluate()
