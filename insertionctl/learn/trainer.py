@@ -361,13 +361,18 @@ def validation_table(v: dict) -> str:
     rows = [("Delta", "delta"), ("mean baseline", "delta_mean_baseline"), ("Relation to goal", "relation_to_goal"),
             ("  its baseline", "relation_to_goal_baseline"), ("Relation pairs", "relation_pairs"),
             ("  its baseline", "relation_pairs_baseline")]
-    head = "| median abs error | " + " | ".join(f"{a} ({u})" for a, u in zip(AXES, UNITS)) + " |\n"
-    head += "|---" * (len(AXES) + 1) + "|\n"
-    body = "".join(f"| {name} | " + " | ".join(f"{v[key][a]:.2f}" for a in AXES) + " |\n" for name, key in rows if key in v)
-    text = f"Held-out samples: {v.get('samples')} (step {v.get('step')})\n\n" + head + body
+
+    def line(label: str, cells) -> str:
+        return f"| {label} | " + " | ".join(cells) + " |\n"
+
+    def head(label: str) -> str:
+        return line(label, (f"{a} ({u})" for a, u in zip(AXES, UNITS))) + "|---" * (len(AXES) + 1) + "|\n"
+
+    text = f"Held-out samples: {v.get('samples')} (step {v.get('step')})\n\n" + head("median abs error")
+    text += "".join(line(name, (f"{v[key][a]:.2f}" for a in AXES)) for name, key in rows if key in v)
     if v.get("per_task"):
-        text += "\nDelta per task (mean baseline in brackets)\n\n" + head.replace("median abs error", "task (samples)")
-        text += "".join(f"| {t['task']} ({t['samples']}) | "
-                        + " | ".join(f"{t['delta'][a]:.2f} ({t['delta_mean_baseline'][a]:.2f})" for a in AXES) + " |\n"
+        text += "\nDelta per task (mean baseline in brackets)\n\n" + head("task (samples)")
+        text += "".join(line(f"{t['task']} ({t['samples']})",
+                             (f"{t['delta'][a]:.2f} ({t['delta_mean_baseline'][a]:.2f})" for a in AXES))
                         for t in v["per_task"])
     return text
