@@ -4,7 +4,7 @@
 
 1. Stereo-pair render time at 64, 96 and 128 px: `SimCell.render()` (TinyRenderer in the
    render-only client) next to the same pair rendered in the physics client, which holds the
-   UR5e meshes.
+   UR5e meshes, both one point per pixel; then a 2 x 2 supersampled pair (recipes/precise.yaml).
 2. Real-time factor of physics + control without cameras: free motion and whole oracle trials,
    with a per-physics-step breakdown (stepSimulation vs the whole control step).
 3. IK at 1e-6 m: Pinocchio damped least squares (`Kinematics.inverse`) vs PyBullet's
@@ -131,7 +131,9 @@ def bench_render(spec, sizes, reps: dict, log) -> list[dict]:
     rows = []
     for size in sizes:
         n = reps[size]
-        cell = SimCell(spec, SimConfig(cameras=CameraConfig(size=size)))
+        # one point per pixel here, so both clients render the same pixels; the default's
+        # supersampled cost is its own row below
+        cell = SimCell(spec, SimConfig(cameras=CameraConfig(size=size, supersample=1)))
         try:
             cell.reset(cell.approach_pose(0.03))
             cfg = cell.cfg.cameras
@@ -166,6 +168,20 @@ def bench_render(spec, sizes, reps: dict, log) -> list[dict]:
             log(f"render {size} px: {a['median_ms']:.2f} ms vs {b['median_ms']:.2f} ms in physics client")
         finally:
             cell.close()
+        k = 2  # recipes/precise.yaml's camera
+        with SimCell(spec, SimConfig(cameras=CameraConfig(size=size, supersample=k))) as ss:
+            ss.reset(ss.approach_pose(0.03))
+            for _ in range(5):
+                ss.render()
+            t_ss = []
+            for _ in range(n):
+                t0 = time.perf_counter()
+                ss.render()
+                t_ss.append(time.perf_counter() - t0)
+        c = stats_ms(t_ss)
+        rows.append({"section": "render", "name": f"stereo pair {size} px, supersample {k} (the precise recipe's camera)",
+                     **c, "target": "", "met": None,
+                     "detail": f"{c['median_ms'] / a['median_ms']:.1f}x one point per pixel"})
     return rows
 
 

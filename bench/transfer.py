@@ -62,11 +62,17 @@ def main() -> None:
     lines.append(row("none (one-shot)", summary(base / "eval" / "relation"), "goal image pair only"))
     lines.append(row("none (one-shot)", summary(base / "eval" / "delta")))
     pretrained = base / "train" / "checkpoint.pt"
+    # the new task's few iterations must be rendered as the pretrained network's were
+    from insertionctl.learn.checkpoint import load_checkpoint
+    from insertionctl.sim.cameras import camera_from_dict
+
+    supersample = camera_from_dict(load_checkpoint(pretrained).get("camera", {})).supersample
     sizes = [int(v) for v in args.iterations.split(",") if v]
     scratch = sizes if args.scratch is None else [int(v) for v in args.scratch.split(",") if v]
     for n in sizes:
         data = out / f"{args.task}_n{n}"
-        sh("collect", "--task", args.task, "--iterations", str(n), "--unlabeled", str(n), "--out", str(data / "collect"))
+        sh("collect", "--task", args.task, "--iterations", str(n), "--unlabeled", str(n),
+           "--supersample", str(supersample), "--out", str(data / "collect"))
         variants = [("finetune", ["--init", str(pretrained)])] + ([("scratch", [])] if n in scratch else [])
         for name, extra in variants:
             folder = data / name

@@ -20,6 +20,7 @@ from insertionctl.units import to_mm
 
 EXIT_SPEC = 2
 DEFAULT_FOV_DEG = 45.0  # = CameraConfig.fov_deg, kept here so --help does not import the simulator
+DEFAULT_SUPERSAMPLE = 1  # = CameraConfig.supersample, likewise
 
 app = typer.Typer(
     help="InsertionNet 2.0 in simulation, driven by YAML task files.",
@@ -108,13 +109,13 @@ def tasks() -> None:
         raise typer.Exit(EXIT_SPEC)
 
 
-def _camera_config(image_size: int, fov_deg: float):
+def _camera_config(image_size: int, fov_deg: float, supersample: int = DEFAULT_SUPERSAMPLE):
     from insertionctl.sim.cameras import CameraConfig
 
     if image_size < 16 or image_size > 1024:
         err.print(f"--image-size: must be between 16 and 1024 px (got {image_size})", style="red")
         raise typer.Exit(EXIT_SPEC)
-    return CameraConfig(size=image_size, fov_deg=fov_deg)
+    return CameraConfig(size=image_size, fov_deg=fov_deg, supersample=supersample)
 
 
 @app.command()
@@ -209,6 +210,8 @@ def collect(
     seed: int = typer.Option(0, "--seed", help="Seed of the random targets."),
     out_dir: Path = typer.Option(None, "--out", help="Dataset folder (default runs/TASK/collect)."),
     image_size: int = typer.Option(64, "--image-size", help="Wrist camera resolution (px)."),
+    supersample: int = typer.Option(DEFAULT_SUPERSAMPLE, "--supersample", min=1, max=4,
+                                    help="Render k times larger and average k x k blocks (anti-aliasing)."),
 ) -> None:
     """General Backward Learning (Algorithm 1): labeled and unlabeled samples into DIR/dataset.h5.
 
@@ -225,7 +228,7 @@ def collect(
     settings = CollectSettings(
         iterations=iterations or spec.collection.iterations,
         unlabeled=spec.collection.unlabeled if unlabeled is None else unlabeled,
-        seed=seed, workers=workers, sim=SimConfig(cameras=_camera_config(image_size, DEFAULT_FOV_DEG)))
+        seed=seed, workers=workers, sim=SimConfig(cameras=_camera_config(image_size, DEFAULT_FOV_DEG, supersample)))
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                   TextColumn("{task.fields[note]}"), console=err, transient=True) as bar:
         job = None

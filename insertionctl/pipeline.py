@@ -60,7 +60,7 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
 
     c = recipe.collect
     # the camera rig is part of what a collection makes: a dataset from another rig is stale
-    rig = {k: v for k, v in asdict(CameraConfig()).items() if k != "size"}
+    rig = {k: v for k, v in asdict(CameraConfig()).items() if k not in ("size", "supersample")}
     sources = training_tasks(spec, recipe)
     stages = []
     for source in sources:
@@ -70,7 +70,7 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
         stages.append(Stage("collect" if single else f"collect:{source.name}",
                             run_dir / "collect" if single else run_dir / "collect" / source.name,
                             {"iterations": iterations, "unlabeled": unlabeled, "image_size": c.image_size,
-                             "camera": rig, "seed": recipe.train.seed}, spec=source))
+                             "supersample": c.supersample, "camera": rig, "seed": recipe.train.seed}, spec=source))
     stages.append(Stage("train", run_dir / "train", {"train": asdict(recipe.train), "tasks": [t.name for t in sources]},
                         [st.name for st in stages]))
     for p in recipe.eval.policies:
@@ -140,7 +140,8 @@ def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progre
         extra: dict = {}
         if s.name.split(":")[0] == "collect":
             cs = CollectSettings(s.settings["iterations"], s.settings["unlabeled"], s.settings["seed"],
-                                 recipe.collect.workers, SimConfig(cameras=CameraConfig(**s.settings["camera"], size=s.settings["image_size"])))
+                                 recipe.collect.workers, SimConfig(cameras=CameraConfig(**s.settings["camera"], size=s.settings["image_size"],
+                                                                 supersample=s.settings["supersample"])))
             with progress_factory(f"collect {s.spec.name}", None) as (bar, job):
                 summary = collect(s.spec, s.folder, cs, on_start=lambda todo, total: bar.update(job, total=todo),
                                   on_progress=lambda *a: bar.advance(job))

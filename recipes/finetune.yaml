@@ -2,7 +2,7 @@
 # `insertionctl train --task half_circle --recipe finetune --init runs/half_circle/train/checkpoint.pt`
 name: finetune
 description: >
-  Short schedule at a lower learning rate, all three losses, for starting from pretrained
+  Short schedule at a lower learning rate, the Delta and Relation losses, for starting from pretrained
   weights (--init) on a small dataset of the new task.
 train:
   image_size: 64

@@ -194,6 +194,9 @@ def test_plan_reuses_up_to_date_stages_and_reruns_stale_ones(spec, tmp_path, mon
     path.write_text(TINY.replace("steps: 12", "steps: 13"))
     status = {s.name: s.status for s in plan(spec, load_recipe(path), tmp_path / "run")}
     assert status == {"collect": "reuse", "train": "stale", "eval:delta": "stale", "eval:oracle": "reuse"}
+    path.write_text(TINY.replace("image_size: 32}", "image_size: 32, supersample: 2}"))
+    antialiased = {s.name: s.status for s in plan(spec, load_recipe(path), tmp_path / "run")}
+    assert antialiased == {"collect": "stale", "train": "stale", "eval:delta": "stale", "eval:oracle": "reuse"}
     forced = {s.name: s.status for s in plan(spec, recipe, tmp_path / "run", {"collect"})}
     assert forced["collect"] == "forced" and forced["train"] == "stale" and forced["eval:oracle"] == "reuse"
     # a dataset rendered by another camera rig is stale, and so is everything trained on it

@@ -1,12 +1,15 @@
 """The simulated cell: kinematics agree with PyBullet, the controller tracks and stays bounded,
 the F/T sensor is tared, the lock turns on its joint, instability is raised."""
 
+import dataclasses
+
 import numpy as np
 import pybullet as pb
 import pytest
 
 from insertionctl.pose import Pose, rotation_from_rpy
 from insertionctl.robot.impedance import ImpedanceGains
+from insertionctl.sim.cameras import CameraConfig, camera_from_dict
 from insertionctl.sim.cell import ARM_JOINTS, TCP_LINK, SimCell, SimConfig
 from insertionctl.sim.exceptions import SimulationUnstable
 from insertionctl.spec import load_task, resolve_task
@@ -111,6 +114,36 @@ def test_cameras_see_different_views_of_the_plug(cell):
         assert close.mean() > 0.01
     assert np.abs(left.astype(int) - right.astype(int)).mean() > 5
     assert np.abs(left.astype(int) - right[:, ::-1].astype(int)).mean() < np.abs(left.astype(int) - right.astype(int)).mean()
+
+
+def test_supersampled_camera_is_the_block_mean_of_a_finer_render():
+    spec = load_task(resolve_task("square_peg"))
+    with SimCell(spec, SimConfig(cameras=CameraConfig(size=32, supersample=2))) as coarse, \
+            SimCell(spec, SimConfig(cameras=CameraConfig(size=64, supersample=1))) as fine:
+        tcp = coarse.approach_pose(0.01)
+        (left, right), (fl, fr) = coarse.render(tcp), fine.render(tcp)
+    assert left.shape == (32, 32, 3) and left.dtype == np.uint8
+    for img, ref in ((left, fl), (right, fr)):
+        blocks = ref.astype(float).reshape(32, 2, 32, 2, 3).mean(axis=(1, 3))
+        assert np.abs(img.astype(float) - blocks).max() <= 0.5  # rounding only
+    # edges get intermediate shades: more distinct colours than the point-sampled image
+    point = fl[::2, ::2]
+    assert len(np.unique(left.reshape(-1, 3), axis=0)) > len(np.unique(point.reshape(-1, 3), axis=0))
+
+
+def test_cameras_recorded_before_supersampling_read_as_point_sampled():
+    old = {k: v for k, v in dataclasses.asdict(CameraConfig(size=48)).items() if k != "supersample"}
+    assert camera_from_dict(old) == CameraConfig(size=48, supersample=1)
+    assert camera_from_dict(dataclasses.asdict(CameraConfig(size=48, supersample=3))).supersample == 3
+    with pytest.raises(ValueError, match="supersample"):
+        CameraConfig(supersample=0)
+    # the CLI and the recipe schema keep their own copies of the camera defaults (so `--help`
+    # does not import the simulator); they must agree with the camera's
+    from insertionctl import cli
+    from insertionctl.learn.recipe import CollectDoc, CollectPlan
+
+    assert (cli.DEFAULT_SUPERSAMPLE, cli.DEFAULT_FOV_DEG) == (CameraConfig().supersample, CameraConfig().fov_deg)
+    assert CollectDoc().supersample == CollectPlan().supersample == CameraConfig().supersample
 
 
 def test_lock_turns_on_its_joint_within_limits():

@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from insertionctl.collect.runner import CollectSettings, collect
-from insertionctl.learn.checkpoint import CheckpointError, load_checkpoint
+from insertionctl.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from insertionctl.learn.recipe import RecipeError, load_recipe, resolve_recipe
 from insertionctl.learn.trainer import Trainer, pick_device, validation_table
 from insertionctl.sim.cameras import CameraConfig
@@ -55,6 +55,28 @@ def test_shipped_recipes_load():
     for name in ("transfer", "finetune"):
         r = load_recipe(resolve_recipe(name)).train
         assert (r.loss_weights, r.augment_erase, r.augment_random_conv) == (t.loss_weights, 0.0, 0.0), name
+    # `precise` is the default plus what it measured on square_peg's yaw: anti-aliased images,
+    # yaw and z weighted, 900 steps; nothing else may differ, or its table would not compare
+    precise = load_recipe(resolve_recipe("precise"))
+    assert precise.train == dataclasses.replace(t, steps=900, axis_weights=(1.0, 1.0, 2.0, 1.0, 1.0, 8.0))
+    assert precise.collect == dataclasses.replace(default.collect, supersample=2)
+    assert t.axis_weights == paper.train.axis_weights == (1.0,) * 6 and default.collect.supersample == 1
+
+
+def test_axis_weights_scale_each_axis_of_the_regression_losses(dataset, tmp_path):
+    text = "name: r\ntrain: {axis_weights: {rz: 4}}\n"
+    (tmp_path / "r.yaml").write_text(text)
+    assert load_recipe(tmp_path / "r.yaml").train.axis_weights == (1.0, 1.0, 1.0, 1.0, 1.0, 4.0)
+    tr = Trainer(_recipe(axis_weights=(0.0, 1.0, 2.0, 0.0, 0.0, 3.0)), [dataset], tmp_path / "w")
+    pred, target = torch.randn(5, 6), torch.randn(5, 6)
+    per = torch.nn.functional.smooth_l1_loss(pred, target, reduction="none")
+    assert torch.allclose(tr._regression_loss(pred, target), (per * torch.tensor([0, 1, 2, 0, 0, 3.0])).mean())
+    # x alone: one step's Delta gradient reaches only the x output of the Delta head
+    only_x = Trainer(_recipe(axis_weights=(1.0, 0.0, 0.0, 0.0, 0.0, 0.0)), [dataset], tmp_path / "x")
+    only_x.train_step()
+    grad = only_x.model.delta_head[-1].weight.grad
+    assert grad[0].abs().sum() > 0 and torch.count_nonzero(grad[1:]) == 0
+    assert only_x.fingerprint != tr.fingerprint
 
 
 def test_recipe_augment_switches_reach_the_augmentations(dataset, tmp_path):
@@ -73,6 +95,9 @@ def test_recipe_augment_switches_reach_the_augmentations(dataset, tmp_path):
     ("name: r\ntrain: {lr: -1}\n", "train.lr"),
     ("name: r\ntrain: {loss_weights: {delta: x}}\n", "train.loss_weights.delta"),
     ("name: r\ntrain: {augment: {erase: 1.5}}\n", "train.augment.erase"),
+    ("name: r\ntrain: {axis_weights: {rz: -1}}\n", "train.axis_weights.rz"),
+    ("name: r\ntrain: {axis_weights: {x: 0, y: 0, z: 0, rx: 0, ry: 0, rz: 0}}\n", "train.axis_weights: "),
+    ("name: r\ncollect: {supersample: 0}\n", "collect.supersample"),
     ("train: {}\n", "name"),
 ])
 def test_bad_recipe_is_one_line_naming_file_and_field(tmp_path, text, field):
@@ -171,6 +196,12 @@ def test_fine_tuning_starts_from_the_pretrained_weights_and_normalisation(datase
     # a network trained at another image size cannot be the start
     with pytest.raises(CheckpointError, match="px"):
         Trainer(_recipe(image_size=48), [dataset], tmp_path / "y", init=tmp_path / "base" / "checkpoint.pt")
+    # nor one whose images came from other optics (here: anti-aliased, the dataset's are not)
+    ck = load_checkpoint(tmp_path / "base" / "checkpoint.pt")
+    ck["camera"] = {**ck["camera"], "supersample": 2}
+    save_checkpoint(tmp_path / "antialiased.pt", ck)
+    with pytest.raises(CheckpointError, match="another camera"):
+        Trainer(_recipe(), [dataset], tmp_path / "z", init=tmp_path / "antialiased.pt")
 
 
 @pytest.mark.parametrize("make", ["junk", "foreign", "truncated"])

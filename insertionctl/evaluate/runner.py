@@ -46,7 +46,7 @@ def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path
              record: int = 0, regrasp: bool = False, progress=None, device: str = "cpu", insert_only: bool = False) -> dict:
     """N trials of one policy. A multi-step task runs its whole sequence (insert, then the
     turns, switched by image similarity) unless `insert_only`."""
-    from insertionctl.sim.cameras import CameraConfig
+    from insertionctl.sim.cameras import CameraConfig, camera_from_dict
     from insertionctl.sim.cell import SimCell, SimConfig
 
     out = Path(out)
@@ -64,7 +64,7 @@ def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path
 
         model = LearnedModel(checkpoint, device)
     # render at the resolution (and optics) the network was trained with
-    camera = CameraConfig(**model.camera) if model is not None and model.camera else CameraConfig()
+    camera = camera_from_dict(model.camera) if model is not None and model.camera else CameraConfig()
     with SimCell(spec, SimConfig(cameras=camera), cameras=needs_cameras) as cell:
         goals = None
         if sequence:

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 RECIPES_DIR = Path(__file__).resolve().parents[2] / "recipes"
 
@@ -29,6 +29,23 @@ class LossWeightsDoc(_Doc):
     contrastive: float = Field(1.0, ge=0, description="Weight of the InfoNCE term (0 switches it off).")
     delta: float = Field(1.0, ge=0, description="Weight of the Delta regression term.")
     relation: float = Field(1.0, ge=0, description="Weight of the Relation regression term.")
+
+
+class AxisWeightsDoc(_Doc):
+    """Labels are normalised per axis (by the training set's std), so 1 everywhere weighs each
+    axis's error in its own spread; a larger weight buys precision on that axis."""
+    x: float = Field(1.0, ge=0)
+    y: float = Field(1.0, ge=0)
+    z: float = Field(1.0, ge=0)
+    rx: float = Field(1.0, ge=0)
+    ry: float = Field(1.0, ge=0)
+    rz: float = Field(1.0, ge=0)
+
+    @model_validator(mode="after")
+    def _not_all_zero(self) -> "AxisWeightsDoc":
+        if not any(self.model_dump().values()):
+            raise ValueError("at least one axis weight must be positive")
+        return self
 
 
 class AugmentDoc(_Doc):
@@ -55,6 +72,8 @@ class TrainDoc(_Doc):
     goal_pair_fraction: float = Field(0.3, ge=0, le=1, description="Share of relation pairs whose second member is the goal (final-state) observation.")
     momentum: float = Field(0.999, ge=0, le=1, description="Polyak momentum m of the contrastive key encoder.")
     loss_weights: LossWeightsDoc = Field(default_factory=LossWeightsDoc)
+    axis_weights: AxisWeightsDoc = Field(default_factory=AxisWeightsDoc,
+                                         description="Weight of each label axis in the Delta and Relation losses.")
     augment: AugmentDoc = Field(default_factory=AugmentDoc)
     cache_mb: int = Field(2048, ge=0, description="Images up to this size are held in memory; beyond, batches are read from disk.")
     device: Literal["auto", "cpu", "cuda"] = Field("auto", description="auto: CUDA when present.")
@@ -66,6 +85,7 @@ class CollectDoc(_Doc):
     unlabeled: int | None = Field(None, ge=0, description="Unlabeled samples (default: the task's).")
     workers: int = Field(2, ge=1, description="Collection worker processes.")
     image_size: int = Field(64, ge=16, le=512, description="Wrist camera resolution (px).")
+    supersample: int = Field(1, ge=1, le=4, description="Anti-aliasing: render k x k points per pixel and average them (1: off).")
 
 
 class EvalDoc(_Doc):
@@ -116,6 +136,7 @@ class TrainSettings:
     goal_pair_fraction: float = 0.3
     momentum: float = 0.999
     loss_weights: LossWeights = field(default_factory=LossWeights)
+    axis_weights: tuple[float, ...] = (1.0,) * 6  # x, y, z, rx, ry, rz
     augment_regression: float = 1.0
     augment_contrastive: float = 1.0
     augment_erase: float = 0.5
@@ -132,6 +153,7 @@ class CollectPlan:
     unlabeled: int | None = None
     workers: int = 2
     image_size: int = 64
+    supersample: int = 1
 
 
 @dataclass(frozen=True)
@@ -191,10 +213,11 @@ def load_recipe(path: str | Path) -> Recipe:
         t.image_size, t.batch_size, t.steps, t.lr, t.weight_decay, t.warmup_steps, t.seed, t.val_fraction,
         t.eval_every, t.goal_pair_fraction, t.momentum,
         LossWeights(t.loss_weights.contrastive, t.loss_weights.delta, t.loss_weights.relation),
+        tuple(t.axis_weights.model_dump().values()),
         t.augment.regression, t.augment.contrastive, t.augment.erase, t.augment.random_conv,
         t.augment.contrastive_rotation_deg, t.cache_mb, t.device, t.threads)
     c = doc.collect
     v = doc.eval
     return Recipe(doc.name, doc.description, tuple(doc.tasks), doc.hold_out, train,
-                  CollectPlan(c.iterations, c.unlabeled, c.workers, c.image_size),
+                  CollectPlan(c.iterations, c.unlabeled, c.workers, c.image_size, c.supersample),
                   EvalPlan(tuple(v.policies), v.trials, v.seed, v.record), str(path))

@@ -92,6 +92,7 @@ class Trainer:
         self.reg_aug = scaled(regression_preset(t.image_size, t.augment_erase, t.augment_random_conv), t.augment_regression)
         self.con_aug = scaled(contrastive_preset(t.image_size, t.augment_erase, t.augment_contrastive_rotation_deg),
                               t.augment_contrastive)
+        self.axis_w = torch.tensor(t.axis_weights, dtype=torch.float32, device=self.device)
         self.gen = torch.Generator().manual_seed(t.seed)
         self.rng = np.random.default_rng(t.seed)
         self.step = 0
@@ -131,6 +132,14 @@ class Trainer:
         cfg = ck.get("model_config", {})
         if cfg.get("image_size") != self.t.image_size:
             raise CheckpointError(f"{path}: trained at {cfg.get('image_size')} px, the recipe trains at {self.t.image_size} px")
+        from insertionctl.sim.cameras import camera_from_dict
+
+        # the raw resolution may differ (both are resized to image_size); the optics may not
+        mine = json.loads(self.data.datasets[0].attrs["cameras_json"])["config"]
+        if dataclasses.replace(camera_from_dict(ck.get("camera", {})), size=1) != \
+                dataclasses.replace(camera_from_dict(mine), size=1):
+            raise CheckpointError(f"{path}: trained on images from another camera ({ck.get('camera')}); "
+                                  f"the dataset's is {mine}")
         self.model.load_state_dict(ck["model"])
         self.data.norm = Normalization.from_dict(ck["normalization"])
         self.init = {"path": str(path), "fingerprint": ck.get("fingerprint"), "tasks": [d["task"] for d in ck["datasets"]]}
@@ -174,6 +183,10 @@ class Trainer:
                 partners[j] = self.rng.choice(same)
         return partners
 
+    def _regression_loss(self, pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Smooth L1 on normalised labels, each axis weighted (recipe `axis_weights`)."""
+        return (F.smooth_l1_loss(pred, target, reduction="none") * self.axis_w).mean()
+
     def train_step(self) -> dict:
         t, w = self.t, self.t.loss_weights
         dev = self.device
@@ -195,12 +208,12 @@ class Trainer:
             y_all = torch.cat([b.label.to(dev), g_lab])
             li = torch.from_numpy(lab_rows).to(dev)
             if w.delta:
-                losses["delta"] = F.smooth_l1_loss(self.model.delta_head(f[li]), y_all[li])
+                losses["delta"] = self._regression_loss(self.model.delta_head(f[li]), y_all[li])
                 total = total + w.delta * losses["delta"]
             if w.relation:
                 k = torch.from_numpy(self._relation_partners(lab_rows, b.task.numpy(), len(rows))).to(dev)
                 pred = self.model.relation_from_features(f[li], f[k])
-                losses["relation"] = F.smooth_l1_loss(pred, y_all[li] - y_all[k])
+                losses["relation"] = self._regression_loss(pred, y_all[li] - y_all[k])
                 total = total + w.relation * losses["relation"]
         if w.contrastive:
             va = apply(sample_params(self.con_aug, self.gen), images)

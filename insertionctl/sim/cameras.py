@@ -30,6 +30,19 @@ class CameraConfig:
     aim_depth: float = 0.040  # aim point below the TCP along the tool axis: just below the pin tips (m)
     near: float = 0.01  # (m)
     far: float = 1.0  # (m)
+    # k > 1: render (k size)^2 points and average k x k blocks, as a sensor pixel integrates its
+    # area. square_peg's yaw error on unseen data: 0.74 deg at 1, 0.60 at 2 (README, "Datasets").
+    supersample: int = 1
+
+    def __post_init__(self) -> None:
+        if self.size < 1 or self.supersample < 1:
+            raise ValueError(f"size and supersample must be positive, got {self.size} and {self.supersample}")
+
+
+def camera_from_dict(d: dict) -> CameraConfig:
+    """The camera a checkpoint or dataset records; those from before `supersample` existed
+    were rendered one point per pixel."""
+    return CameraConfig(**{"supersample": 1, **d})
 
 
 def camera_poses_in_tcp(cfg: CameraConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -64,12 +77,26 @@ class StereoRenderer:
         """(left, right) RGB uint8 images seen from the TCP pose `tcp` (world frame)."""
         aim = tcp.transform_point(self._aim)
         up = tcp.rotation @ self._up
+        n, k = self.cfg.size, self.cfg.supersample
         images = []
         for eye in self._eyes:
             view = pb.computeViewMatrix(tcp.transform_point(eye).tolist(), aim.tolist(), up.tolist(), physicsClientId=self.client)
             _, _, rgba, _, _ = pb.getCameraImage(
-                self.cfg.size, self.cfg.size, view, self.projection, renderer=pb.ER_TINY_RENDERER,
+                n * k, n * k, view, self.projection, renderer=pb.ER_TINY_RENDERER,
                 shadow=0, lightDirection=[0.3, 0.2, 1.0], lightSpecularCoeff=0.0, physicsClientId=self.client,
             )
-            images.append(np.asarray(rgba, dtype=np.uint8).reshape(self.cfg.size, self.cfg.size, 4)[:, :, :3].copy())
+            rgb = np.asarray(rgba, dtype=np.uint8).reshape(n * k, n * k, 4)[:, :, :3]
+            images.append(rgb.copy() if k == 1 else supersampled(rgb, k))
         return images[0], images[1]
+
+
+def supersampled(rgb: np.ndarray, k: int) -> np.ndarray:
+    """(k n, k n, 3) uint8 -> (n, n, 3): the mean of each k x k block, rounded.
+
+    TinyRenderer samples one point per pixel, so an edge lands on whole pixels and a shift
+    or turn smaller than a pixel does not show at all; a real sensor integrates the light
+    over each pixel, and the grey levels of edge pixels then carry the sub-pixel position.
+    """
+    n = rgb.shape[0] // k
+    blocks = rgb.reshape(n, k, n, k, 3).astype(np.float32).mean(axis=(1, 3))
+    return np.rint(blocks).astype(np.uint8)

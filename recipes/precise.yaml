@@ -1,0 +1,21 @@
+# The default's terms tuned for rotation precision: anti-aliased images, yaw and z weighted in
+# the regression losses, 900 steps (about 8 minutes on 2 CPU cores at 64 px).
+# `insertionctl run --task square_peg --recipe precise`
+name: precise
+description: >
+  The default recipe with 2 x 2 anti-aliased camera images, the Delta and Relation losses
+  weighting z by 2 and yaw by 8 (labels are normalised per axis), and 900 steps. On
+  square_peg it halves the default's yaw error on unseen data (0.41 against 0.74 deg); on
+  usb's closed loop it inserted 95/100 where the default inserts 100/100 (README, "Evaluation").
+train:
+  image_size: 64
+  batch_size: 64
+  steps: 900
+  lr: 5.0e-4
+  eval_every: 100
+  loss_weights: {contrastive: 0.0, delta: 1.0, relation: 1.0}
+  augment: {regression: 1.0, erase: 0.0, random_conv: 0.0}
+  axis_weights: {z: 2.0, rz: 8.0}
+collect:
+  workers: 2
+  supersample: 2
