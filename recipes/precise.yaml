@@ -5,8 +5,9 @@ name: precise
 description: >
   The default recipe with 2 x 2 anti-aliased camera images, the Delta and Relation losses
   weighting z by 2 and yaw by 8 (labels are normalised per axis), and 900 steps. On
-  square_peg it halves the default's yaw error on unseen data (0.41 against 0.74 deg); on
-  usb's closed loop it inserted 95/100 where the default inserts 100/100 (README, "Evaluation").
+  square_peg it takes the yaw error on unseen data from 0.74 to 0.41-0.51 deg. Check it
+  in closed loop: on usb it inserted 95/100 and 71/100 (two seeds) where the default inserts
+  100/100 with both (README, "Evaluation").
 train:
   image_size: 64
   batch_size: 64
