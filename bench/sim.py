@@ -131,8 +131,8 @@ def bench_render(spec, sizes, reps: dict, log) -> list[dict]:
     rows = []
     for size in sizes:
         n = reps[size]
-        # one point per pixel here, so both clients render the same pixels; the default's
-        # supersampled cost is its own row below
+        # one point per pixel here, so both clients render the same pixels; the supersampled
+        # pair's cost is its own row below
         cell = SimCell(spec, SimConfig(cameras=CameraConfig(size=size, supersample=1)))
         try:
             cell.reset(cell.approach_pose(0.03))
