@@ -14,11 +14,13 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
+from insertionctl.files import FolderBusy, folder_lock
 from insertionctl.spec import SpecError, TaskSpec, list_tasks, load_task, resolve_task
 from insertionctl.spec.schema import json_schema
 from insertionctl.units import to_mm
 
 EXIT_SPEC = 2
+EXIT_BUSY = 75  # sysexits' EX_TEMPFAIL: another process is writing the output folder; retry later
 DEFAULT_FOV_DEG = 45.0  # = CameraConfig.fov_deg, kept here so --help does not import the simulator
 DEFAULT_SUPERSAMPLE = 1  # = CameraConfig.supersample, likewise
 
@@ -248,6 +250,9 @@ def collect(
         except ShardError as e:
             err.print(str(e), style="red")
             raise typer.Exit(EXIT_SPEC) from None
+        except FolderBusy as e:
+            err.print(str(e), style="red")
+            raise typer.Exit(EXIT_BUSY) from None
         except CollectionInterrupted as e:
             s = e.summary
             err.print(f"interrupted: kept {s.samples} samples in {s.path} (marked incomplete); "
@@ -373,6 +378,9 @@ def train(
 
         try:
             result = trainer.fit(on_step)
+        except FolderBusy as e:
+            err.print(str(e), style="red")
+            raise typer.Exit(EXIT_BUSY) from None
         except KeyboardInterrupt:
             err.print(f"interrupted at step {trainer.step}: checkpoint saved in {out_dir}; re-run to resume", style="yellow")
             raise typer.Exit(EXIT_INTERRUPTED) from None
@@ -434,6 +442,9 @@ def eval_cmd(
         except (CheckpointError, ValueError) as e:
             err.print(str(e), style="red")
             raise typer.Exit(EXIT_SPEC) from None
+        except FolderBusy as e:
+            err.print(str(e), style="red")
+            raise typer.Exit(EXIT_BUSY) from None
         except KeyboardInterrupt:
             err.print(f"interrupted: finished trials kept in {out_dir}/trials.jsonl; re-run to resume", style="yellow")
             raise typer.Exit(EXIT_INTERRUPTED) from None
@@ -526,7 +537,11 @@ def run(
             yield bar, bar.add_task(label, total=total)
 
     try:
-        rows = execute(spec, r, stages, out, progress_factory)
+        with folder_lock(run_dir):
+            rows = execute(spec, r, stages, out, progress_factory)
+    except FolderBusy as e:
+        err.print(str(e), style="red")
+        raise typer.Exit(EXIT_BUSY) from None
     except KeyboardInterrupt:
         err.print("interrupted: finished stages are kept; re-run the same command to continue", style="yellow")
         raise typer.Exit(EXIT_INTERRUPTED) from None

@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
 from pathlib import Path
+
+LOCK_NAME = ".insertionctl.lock"
+
+
+class FolderBusy(RuntimeError):
+    """Another process holds the folder's lock."""
 
 
 def artifact_file(path: Path, name: str) -> Path:
@@ -59,3 +66,34 @@ def write_figure(path: Path, fig, dpi: int = 100) -> Path:
     plt.close(fig)
     write_atomic(Path(path), buf.getvalue())
     return Path(path)
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path):
+    """Hold `folder` for one writer. Collection, training and evaluation resume into their
+    folder, so a second process writing the same one would interleave or delete the first's
+    rows (two evals into one folder left 60 rows for 50 trials). Raises `FolderBusy` at once
+    instead of waiting. The lock is the kernel's (flock), so a killed holder frees it."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock rather than no tool
+        yield
+        return
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    f = open(folder / LOCK_NAME, "a+", encoding="utf-8")
+    try:
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read().strip() or "?"
+            raise FolderBusy(f"{folder}: another insertionctl process (pid {holder}) is writing this folder; "
+                             "wait for it to finish or choose another --out") from None
+        f.seek(0)
+        f.truncate()
+        f.write(f"{os.getpid()}\n")
+        f.flush()
+        yield
+    finally:
+        f.close()

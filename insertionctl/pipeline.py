@@ -16,7 +16,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from insertionctl.files import write_json
+from insertionctl.files import folder_lock, write_json
 from insertionctl.learn.recipe import Recipe
 from insertionctl.spec.fingerprint import content_hash, scene_hash, spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
@@ -136,7 +136,9 @@ def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progre
         import shutil
 
         if s.folder.exists():
-            shutil.rmtree(s.folder)
+            # not from under a `collect`/`train`/`eval` another process runs into this folder
+            with folder_lock(s.folder):
+                shutil.rmtree(s.folder)
         extra: dict = {}
         if s.name.split(":")[0] == "collect":
             cs = CollectSettings(s.settings["iterations"], s.settings["unlabeled"], s.settings["seed"],

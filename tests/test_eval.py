@@ -229,3 +229,26 @@ def test_run_end_to_end_then_reuse(tmp_path):
               if line.startswith("│")}
     assert status == {"collect": "reuse", "train": "reuse", "eval:delta": "reuse", "eval:oracle": "forced"}
     assert not math.isnan(delta["peak_force_mean_n"])
+
+
+def test_a_folder_another_process_writes_is_refused_and_left_intact(spec, tmp_path):
+    out = tmp_path / "eval"
+    evaluate(spec, "oracle", 1, 0, out)
+    before = (out / "trials.jsonl").read_bytes()
+    # a real second process holds the folder, as a concurrent `insertionctl eval` would
+    holder = subprocess.Popen([sys.executable, "-c", "import sys\nfrom insertionctl.files import folder_lock\n"
+                               f"with folder_lock({str(out)!r}):\n    print('held', flush=True)\n    sys.stdin.read()"],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        res = subprocess.run(CLI + ["eval", "--task", "square_peg", "--policy", "oracle", "--trials", "2", "--out", str(out)],
+                             capture_output=True, text=True, timeout=120)
+        assert res.returncode == 75, res.stderr
+        lines = [line for line in res.stderr.splitlines() if line.strip()]
+        assert len(lines) == 1 and str(out) in lines[0] and f"pid {holder.pid}" in lines[0]
+        assert (out / "trials.jsonl").read_bytes() == before
+    finally:
+        holder.kill()  # killed, not released: the kernel frees the lock
+        holder.wait()
+    resumed = evaluate(spec, "oracle", 2, 0, out)
+    assert resumed["trials"] == 2 and (out / "trials.jsonl").read_bytes().startswith(before)

@@ -21,6 +21,7 @@ from insertionctl.collect import shards
 from insertionctl.collect.dataset import FORMAT_VERSION, DatasetError, open_dataset, write_dataset
 from insertionctl.collect.episode import IterationRecord, run_iteration
 from insertionctl.collect.targets import GOAL, KINDS, LABELED, UNLABELED, goal_plan, labeled_plan, unlabeled_iterations, unlabeled_plan
+from insertionctl.files import folder_lock
 from insertionctl.sim.cameras import camera_poses_in_tcp, intrinsics
 from insertionctl.sim.cell import SimCell, SimConfig
 from insertionctl.spec.fingerprint import NOT_IN_SCENE, canonical_json, content_hash, spec_dict, spec_hash
@@ -208,9 +209,14 @@ def collect(spec: TaskSpec, out: Path, settings: CollectSettings, on_progress=No
     """Collect into `out/dataset.h5`, journaling in `out/shards/`. `on_start(todo, total)` is
     called once, `on_progress(family, index, size, unstable)` after each simulated iteration.
     Raises `shards.ShardError` for a folder made with other settings, `CollectionInterrupted`
-    (holding the summary of the partial dataset it wrote) on Ctrl-C."""
+    (holding the summary of the partial dataset it wrote) on Ctrl-C, `files.FolderBusy` while
+    another process collects into `out`."""
+    with folder_lock(Path(out)):
+        return _collect(spec, Path(out), settings, on_progress, on_start)
+
+
+def _collect(spec: TaskSpec, out: Path, settings: CollectSettings, on_progress, on_start) -> CollectSummary:
     started = time.time()
-    out = Path(out)
     folder = out / "shards"
     folder.mkdir(parents=True, exist_ok=True)
     shards.check_manifest(folder, _journal_settings(spec, settings))

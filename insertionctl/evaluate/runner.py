@@ -7,7 +7,7 @@ from pathlib import Path
 
 from insertionctl.evaluate.report import write_summary
 from insertionctl.evaluate.trials import run_trials
-from insertionctl.files import write_json
+from insertionctl.files import folder_lock, write_json
 from insertionctl.spec.fingerprint import spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
 
@@ -45,7 +45,13 @@ def build_policy(name: str, cell, model=None, goal=None):
 def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path, checkpoint: Path | None = None,
              record: int = 0, regrasp: bool = False, progress=None, device: str = "cpu", insert_only: bool = False) -> dict:
     """N trials of one policy. A multi-step task runs its whole sequence (insert, then the
-    turns, switched by image similarity) unless `insert_only`."""
+    turns, switched by image similarity) unless `insert_only`. `files.FolderBusy` while another
+    process evaluates into `out`."""
+    with folder_lock(Path(out)):
+        return _evaluate(spec, policy_name, trials, seed, Path(out), checkpoint, record, regrasp, progress, device, insert_only)
+
+
+def _evaluate(spec, policy_name, trials, seed, out, checkpoint, record, regrasp, progress, device, insert_only) -> dict:
     from insertionctl.sim.cameras import CameraConfig, camera_from_dict
     from insertionctl.sim.cell import SimCell, SimConfig
 

@@ -21,6 +21,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from insertionctl.files import folder_lock
 from insertionctl.learn.augment import AugmentConfig, apply, contrastive_preset, regression_preset, resize, sample_params
 from insertionctl.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from insertionctl.learn.data import Normalization, TrainingData
@@ -317,6 +318,12 @@ class Trainer:
 
     # ------------------------------------------------------------------ the loop
     def fit(self, on_step=None) -> TrainResult:
+        """Train to `steps`, checkpointing every `eval_every`; `files.FolderBusy` while
+        another process trains into the same folder."""
+        with folder_lock(self.out):
+            return self._fit(on_step)
+
+    def _fit(self, on_step) -> TrainResult:
         started = time.time()
         resumed = self.step
         try:
