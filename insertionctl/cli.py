@@ -397,11 +397,13 @@ def eval_cmd(
     task: str = typer.Option(..., "--task", help="Task name (tasks/NAME.yaml) or path."),
     policy: str = typer.Option(None, "--policy", help="oracle, straight, spiral, delta or relation (default: the spec's)."),
     trials: int = typer.Option(None, "--trials", min=1, help="Consecutive trials (default: the spec's, 200)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the trial targets and the first grasp."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the trial targets and grasps."),
     checkpoint: Path = typer.Option(None, "--checkpoint", help="Trained network (default runs/TASK/train/checkpoint.pt)."),
     out_dir: Path = typer.Option(None, "--out", help="Run folder (default runs/TASK/eval/POLICY)."),
     record: int = typer.Option(0, "--record", min=0, help="Write GIFs of the first K trials."),
-    regrasp: bool = typer.Option(False, "--regrasp", help="Re-grasp the plug after a failed trial."),
+    regrasp: bool = typer.Option(False, "--regrasp", help="With --grasp carry: re-grasp the plug after a failed trial."),
+    grasp: str = typer.Option(None, "--grasp", help="fresh: a new grasp draw per trial; carry: the previous trial's, as the "
+                                                    "paper (default: the spec's evaluation.grasp, fresh)."),
     insert_only: bool = typer.Option(False, "--insert-only", help="Multi-step task: run only its insert step."),
 ) -> None:
     """The paper's test procedure: N consecutive trials of Algorithm 2 from random targets.
@@ -438,7 +440,7 @@ def eval_cmd(
 
         try:
             s = evaluate(spec, policy, trials, seed, out_dir, checkpoint, record, regrasp, progress,
-                         insert_only=insert_only)
+                         insert_only=insert_only, grasp=grasp)
         except (CheckpointError, ValueError) as e:
             err.print(str(e), style="red")
             raise typer.Exit(EXIT_SPEC) from None

@@ -119,9 +119,26 @@ def test_resume_continues_the_same_sequence(spec, tmp_path):
     a, b = read_trials(tmp_path / "whole" / "trials.jsonl"), read_trials(path)
     assert len(b) == 4 and resumed["trials"] == whole["trials"] == 4
     for ra, rb in zip(a, b):
-        assert ra["start_offset_mm"] == rb["start_offset_mm"] and ra["grip"] == rb["grip"]
-    # consecutive trials: each starts with the grip the previous one left
-    assert a[1]["grip"] != a[0]["grip"] or a[0]["grip_drift_mm"] < 1e-3
+        assert ra["start_offset_mm"] == rb["start_offset_mm"] and ra["start_grip"] == rb["start_grip"]
+    # fresh (the default): every trial its own grasp draw, so four trials see four grasps
+    assert len({tuple(r["start_grip"]) for r in a}) == 4
+
+
+def test_carry_starts_each_trial_with_the_grip_the_last_one_left(spec, tmp_path):
+    evaluate(spec, "oracle", 3, 5, tmp_path / "c", grasp="carry")
+    evaluate(spec, "oracle", 3, 5, tmp_path / "f")
+    carry, fresh = read_trials(tmp_path / "c" / "trials.jsonl"), read_trials(tmp_path / "f" / "trials.jsonl")
+    for prev, row in zip(carry, carry[1:]):
+        assert row["start_grip"] == prev["grip"]
+    assert fresh[0]["start_grip"] == carry[0]["start_grip"]  # trial 0's draw is shared
+    assert fresh[1]["start_grip"] != carry[1]["start_grip"]
+    assert json.loads((tmp_path / "c" / "summary.json").read_text())["grasp"] == "carry"
+    # resuming a carry folder with fresh would mix two protocols in one table
+    with pytest.raises(ValueError, match="grasp 'carry', not 'fresh'"):
+        evaluate(spec, "oracle", 4, 5, tmp_path / "c")
+    with pytest.raises(ValueError, match="--regrasp"):
+        evaluate(spec, "oracle", 4, 5, tmp_path / "f2", regrasp=True)
+    assert len(read_trials(tmp_path / "c" / "trials.jsonl")) == 3
 
 
 def test_a_failing_trial_is_recorded_and_the_run_goes_on(spec, tmp_path, monkeypatch):

@@ -41,13 +41,14 @@ def _reached(cell: SimCell, target: Pose) -> bool:
 
 def run_iteration(cell: SimCell, plan: IterationPlan, limit: int | None = None) -> IterationRecord:
     """Run `plan` on `cell`, at most `limit` samples. Labels are L_final - E with E the
-    measured TCP pose at the moment of the record (see `insertionctl.correction`)."""
+    measured TCP pose at the moment of the record (see `insertionctl.correction`), and
+    L_final the one for the plan's grasp."""
     spec = cell.spec
     period = spec.collection.t_max / spec.collection.points_per_move
-    final = cell.final_pose
+    final = cell.final_pose if plan.grip is None else cell.final_pose_for(plan.grip)
     rows: list[tuple] = []
     try:
-        cell.reset(plan.start)
+        cell.reset(plan.start, plan.grip)
         t0 = cell.time
         for target, kind, count in zip(plan.targets, plan.kinds, plan.records):
             cell.command(target)

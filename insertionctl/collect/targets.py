@@ -8,6 +8,12 @@ Angles are perturbations of the final orientation in the tool frame: about the t
 std theta0, about the tool x and y axes with std tilt0 (the paper uses theta0 for all three;
 see the README for why tilt defaults to zero).
 
+With `collection.regrasp` (the default) each labeled iteration also draws its own grasp from
+`grasp.noise`, after the draws above, so the targets of a seed do not depend on it. Its
+labels are taken against L_final for that grasp (`SimCell.final_pose_for`). With one grasp
+for every sample, the fingers say as much about the correction as the plug does, and a
+network reading them is wrong by exactly the grasp error at test time.
+
 One deviation, so that each iteration depends on its seed only (resumable, and identical for
 any number of workers): the robot does not arrive from the previous iteration's T_low but is
 reset at a start pose drawn like one, lifted just clear of the board. Statistically that is
@@ -21,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from insertionctl.pose import Pose, rotation_from_rotvec
+from insertionctl.sim.cell import Grip, sample_grip
 from insertionctl.spec.task import TaskSpec
 
 KINDS = ("high", "low", "unlabeled", "goal")
@@ -38,6 +45,7 @@ class IterationPlan:
     targets: tuple[Pose, ...]
     kinds: tuple[str, ...]
     records: tuple[int, ...]  # samples per move; 0 = every period until reached or t_max
+    grip: Grip | None = None  # how the plug is held; None: the nominal grasp
 
 
 def iteration_rng(seed: int, family: int, index: int) -> np.random.Generator:
@@ -68,9 +76,10 @@ def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iteratio
     r_high, r_low = _orientation(spec, final, rng), _orientation(spec, final, rng)
     z1 = rng.uniform(z0, z0 + spec.collection.z_max)
     start = Pose(np.r_[_xy(spec, final, rng), z0 + free_height(spec)], _orientation(spec, final, rng))
+    grip = sample_grip(spec, rng) if spec.collection.regrasp else None
     high = Pose(np.r_[x_high, z1], r_high)
     low = Pose(np.r_[x_low, z0], r_low)
-    return IterationPlan(LABELED, index, start, (high, low), ("high", "low"), (0, 0))
+    return IterationPlan(LABELED, index, start, (high, low), ("high", "low"), (0, 0), grip)
 
 
 def unlabeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> IterationPlan:

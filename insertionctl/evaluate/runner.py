@@ -43,15 +43,23 @@ def build_policy(name: str, cell, model=None, goal=None):
 
 
 def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path, checkpoint: Path | None = None,
-             record: int = 0, regrasp: bool = False, progress=None, device: str = "cpu", insert_only: bool = False) -> dict:
+             record: int = 0, regrasp: bool = False, progress=None, device: str = "cpu", insert_only: bool = False,
+             grasp: str | None = None) -> dict:
     """N trials of one policy. A multi-step task runs its whole sequence (insert, then the
-    turns, switched by image similarity) unless `insert_only`. `files.FolderBusy` while another
-    process evaluates into `out`."""
+    turns, switched by image similarity) unless `insert_only`. `grasp`: fresh or carry
+    (default: the spec's `evaluation.grasp`); `regrasp` (after a failure) needs carry.
+    `files.FolderBusy` while another process evaluates into `out`."""
+    grasp = grasp or spec.evaluation.grasp
+    if grasp not in ("fresh", "carry"):
+        raise ValueError(f"--grasp: {grasp!r} is not fresh or carry")
+    if regrasp and grasp != "carry":
+        raise ValueError("--regrasp: re-grasping after a failure needs --grasp carry (fresh draws a grasp every trial)")
     with folder_lock(Path(out)):
-        return _evaluate(spec, policy_name, trials, seed, Path(out), checkpoint, record, regrasp, progress, device, insert_only)
+        return _evaluate(spec, policy_name, trials, seed, Path(out), checkpoint, record, regrasp, progress, device,
+                         insert_only, grasp)
 
 
-def _evaluate(spec, policy_name, trials, seed, out, checkpoint, record, regrasp, progress, device, insert_only) -> dict:
+def _evaluate(spec, policy_name, trials, seed, out, checkpoint, record, regrasp, progress, device, insert_only, grasp) -> dict:
     from insertionctl.sim.cameras import CameraConfig, camera_from_dict
     from insertionctl.sim.cell import SimCell, SimConfig
 
@@ -59,9 +67,11 @@ def _evaluate(spec, policy_name, trials, seed, out, checkpoint, record, regrasp,
     sequence = len(spec.steps) > 1 and not insert_only
     needs_cameras = policy_name in LEARNED or record > 0 or sequence
     meta = {"task": spec.name, "policy": policy_name, "seed": seed, "spec_hash": spec_hash(spec),
-            "checkpoint": str(checkpoint) if checkpoint else None, "regrasp_on_failure": regrasp,
+            "checkpoint": str(checkpoint) if checkpoint else None, "regrasp_on_failure": regrasp, "grasp": grasp,
             "sequence": [s.kind for s in spec.steps] if sequence else ["insert"]}
+    _check_resume(out, meta)
     write_json(out / "resolved_spec.json", spec_dict(spec))
+    write_json(out / "eval.json", {k: meta[k] for k in RESUME_KEYS})
     started = time.time()
     model = None
     wants_model = policy_name in LEARNED or (sequence and spec.execution.similarity == "features")
@@ -80,7 +90,7 @@ def _evaluate(spec, policy_name, trials, seed, out, checkpoint, record, regrasp,
             save_goals(goals, out / "goals")
         policy = build_policy(policy_name, cell, model, goals[0] if goals else None)
         runner = _sequence_runner(cell.spec, goals, model) if sequence else None
-        rows = run_trials(cell, policy, trials, seed, out, regrasp, progress, record, runner)
+        rows = run_trials(cell, policy, trials, seed, out, regrasp, progress, record, runner, grasp)
     meta["wall_s"] = time.time() - started
     if not sequence:
         return write_summary(out, meta, rows)
@@ -89,6 +99,32 @@ def _evaluate(spec, policy_name, trials, seed, out, checkpoint, record, regrasp,
     meta["similarity"] = spec.execution.similarity
     meta["similarity_threshold"] = spec.execution.similarity_threshold
     return write_summary(out, meta, rows, summarize_steps(rows, spec.steps))
+
+
+# what the trials already in a run folder must share with the ones a resume would add
+RESUME_KEYS = ("task", "policy", "seed", "grasp", "regrasp_on_failure", "checkpoint", "sequence")
+
+
+def _check_resume(out: Path, meta: dict) -> None:
+    """Refuse to append trials of another protocol to the ones in `out`. Folders from before
+    `eval.json` are read from their summary; they all carried the grasp."""
+    import json
+
+    from insertionctl.evaluate.trials import read_trials
+
+    if not read_trials(out / "trials.jsonl"):
+        return
+    for name in ("eval.json", "summary.json"):
+        try:
+            old = json.loads((out / name).read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        old.setdefault("grasp", "carry")
+        for k in RESUME_KEYS:
+            if k in old and old[k] != meta[k]:
+                raise ValueError(f"{out}: holds trials with {k} {old[k]!r}, not {meta[k]!r}; "
+                                 "use another --out (or delete the folder) to evaluate with these settings")
+        return
 
 
 def _sequence_runner(spec: TaskSpec, goals, model):

@@ -1,10 +1,15 @@
 """The paper's test procedure: N consecutive trials of Algorithm 2 from random targets.
 
 Target T = L_final (as the plug is really held) plus a localization error drawn uniformly
-from B_xy x B_theta x B_z; the pin tips start b_z + 2 mm above the board, +- b_z. The plug is
-not re-seated between trials: each trial starts with the grip the previous one left, so slip
-accumulates as in the paper (`regrasp_on_failure` re-grasps after a failure). Time is counted
-from the moment the residual policy starts at T, as the paper subtracts the reaching time.
+from B_xy x B_theta x B_z; the pin tips start b_z + 2 mm above the board, +- b_z. The grasp:
+- `fresh` (the default): each trial draws its own grasp from the spec's grasp noise, from its
+  own seed. A run of N trials then covers N grasps. With `carry` one draw served the whole
+  run, and one usb network inserted 19/50 at one eval seed and 50/50 at the next.
+- `carry`: the paper's protocol. The plug is not re-seated between trials; each starts with the
+  grip the previous one left, so slip accumulates (`regrasp_on_failure` re-grasps after a
+  failure). Where the plug does not slip, that is one grasp for the whole run.
+Time is counted from the moment the residual policy starts at T, as the paper subtracts the
+reaching time.
 Success: the pin tips end less than `success_tolerance` above full insertion (ground truth).
 """
 
@@ -45,6 +50,7 @@ class Trial:
     grip: tuple[float, ...]  # plug-in-TCP grip after the trial: offset x y z (m), angle r p y (rad)
     error: str = ""
     yaw_error_deg: float = float("nan")  # plug about the hole axis at the end, from inserted
+    start_grip: tuple[float, ...] = ()  # the grip the trial started with, as `grip`
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -118,11 +124,11 @@ def run_trial(cell: SimCell, policy, trial: int, seed: int, grip: Grip, recorder
                      mean_contact, contact_s, err * 1e3, cell.lateral_error() * 1e3,
                      tuple(float(v) * 1e3 for v in offset), math.degrees(yaw),
                      cell.grip_drift() * 1e3, finished, _grip_tuple(grip_of(cell)),
-                     yaw_error_deg=math.degrees(cell.yaw_error()))
+                     yaw_error_deg=math.degrees(cell.yaw_error()), start_grip=_grip_tuple(grip))
     except (SimulationError, RobotError) as exc:
         return Trial(trial, policy.name, False, cell.time - start_time, steps, float(max(forces, default=0.0)), 0.0, 0.0,
                      float("nan"), float("nan"), tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),
-                     False, _grip_tuple(grip), f"{type(exc).__name__}: {exc}")
+                     False, _grip_tuple(grip), f"{type(exc).__name__}: {exc}", start_grip=_grip_tuple(grip))
 
 
 def inserted_far_enough(cell: SimCell, obs) -> bool:
@@ -188,19 +194,30 @@ def append_trial(path: Path, row: dict) -> None:
         os.fsync(f.fileno())
 
 
+def trial_grip(cell: SimCell, seed: int, trial: int) -> Grip:
+    """Trial `trial`'s own grasp draw (`fresh`); trial 0's is also `carry`'s first grasp."""
+    return sample_grip(cell.spec, trial_rng(seed, 1_000_000 + trial))
+
+
 def run_trials(cell: SimCell, policy, trials: int, seed: int, out: Path | None, regrasp_on_failure: bool = False,
-               progress=None, record: int = 0, runner=None) -> list[dict]:
+               progress=None, record: int = 0, runner=None, grasp: str | None = None) -> list[dict]:
     """`trials` consecutive trials, appended to `out/trials.jsonl` as they finish; an existing
-    file is resumed (the grip continues from its last trial). The first `record` trials are
-    written as GIFs to `out/episodes/`. `runner` runs one trial (default: `run_trial`, one
-    insertion); it returns an object with `success`, `grip` and `as_dict()`."""
+    file is resumed (under `carry` the grip continues from its last trial). `grasp`: `fresh`
+    or `carry` (default: the spec's `evaluation.grasp`, see the module docstring). The first
+    `record` trials are written as GIFs to `out/episodes/`. `runner` runs one trial (default:
+    `run_trial`, one insertion); it returns an object with `success`, `grip` and `as_dict()`."""
+    grasp = grasp or cell.spec.evaluation.grasp
+    if grasp not in ("fresh", "carry"):
+        raise ValueError(f"grasp: {grasp!r} is not fresh or carry")
     path = None if out is None else Path(out) / "trials.jsonl"
     rows = read_trials(path) if path is not None else []
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text("".join(json.dumps(r) + "\n" for r in rows))  # drop a torn tail
-    grip = _grip_from(rows[-1]["grip"]) if rows else sample_grip(cell.spec, trial_rng(seed, 1_000_000))
+    grip = _grip_from(rows[-1]["grip"]) if rows else trial_grip(cell, seed, 0)
     for i in range(len(rows), trials):
+        if grasp == "fresh":
+            grip = trial_grip(cell, seed, i)
         recorder = None
         if i < record and out is not None and cell.renderer is not None:
             from insertionctl.evaluate.recording import EpisodeRecorder

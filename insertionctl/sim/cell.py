@@ -164,6 +164,12 @@ class SimCell:
     def _plug_pose_for(self, tcp: Pose, grip: Grip) -> Pose:
         return tcp @ grip.plug_in_tcp()
 
+    def final_pose_for(self, grip: Grip) -> Pose:
+        """L_final as registered with the plug held per `grip`: the TCP pose that puts the
+        plug where L_final puts it under the nominal grasp (so an overridden L_final holds)."""
+        plug = self.final_pose @ nominal_grip(self.spec).plug_in_tcp()
+        return plug @ grip.plug_in_tcp().inverse()
+
     # ---------------------------------------------------------------- episodes
     def reset(self, tcp: Pose, grip: Grip | None = None, lock_angle: float = 0.0) -> None:
         """Start an episode with the TCP at `tcp` (free space) holding the plug per `grip`

@@ -689,10 +689,11 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
         final_pose=final,
         steps=steps,
         collection=task.Collection(mm(c.r0_mm), deg(c.theta0_deg), mm(c.z_max_mm), c.iterations, c.t_max_s, c.points_per_move, c.unlabeled,
-                                   deg(c.tilt0_deg)),
+                                   deg(c.tilt0_deg), c.regrasp),
         execution=task.Execution(e.policy, mm(e.transition_radius_mm), e.lowering_rate, mm(e.z_final_mm), e.step_period_s,
                                  deg(e.turn_rate_deg_s), e.similarity, e.similarity_threshold, deg(e.turn_overshoot_deg),
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm)),
-        evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s),
+        evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s,
+                                   v.grasp),
         source=source,
     )

@@ -245,6 +245,10 @@ class CollectionDoc(_Doc):
     t_max_s: Positive = Field(1.0, description="Algorithm 1 t_max: reaching time per target (s).")
     points_per_move: int = Field(10, gt=0, description="Algorithm 1 P_rc: records per t_max.")
     unlabeled: int = Field(150, ge=0, description="Unlabeled samples around the hole.")
+    regrasp: bool = Field(
+        True, description="Each labeled iteration holds the plug with its own draw of grasp.noise and registers L_final for "
+                          "that grasp (a real cell: open and close the fingers with the plug seated, read the TCP pose). "
+                          "false: every sample shares the nominal grasp, as one registration in the paper.")
 
 
 class ExecutionDoc(_Doc):
@@ -272,6 +276,10 @@ class EvaluationDoc(_Doc):
     b_z_mm: NonNegative = Field(10.0, description="B_z: start-height half-width (mm).")
     success_tolerance_mm: Positive = Field(1.0, description="Success when z - z_0 is below this (mm).")
     timeout_s: Positive = Field(10.0, description="A trial fails after this long (s).")
+    grasp: Literal["fresh", "carry"] = Field(
+        "fresh", description="fresh: each trial draws its grasp from grasp.noise (slip still acts within the trial); carry: "
+                             "each trial starts with the grasp the previous one left, the paper's consecutive trials, which "
+                             "is one draw for the whole run unless the plug slips.")
 
 
 # --- the document --------------------------------------------------------------------------

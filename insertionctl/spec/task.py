@@ -162,6 +162,7 @@ class Collection:
     points_per_move: int = 10  # P_rc: records per t_max
     unlabeled: int = 150  # unlabeled samples around the hole
     tilt0: float = 0.0  # tilt std about the tool x and y axes (rad); the paper uses theta0 for all three
+    regrasp: bool = True  # each labeled iteration its own grasp draw, labelled for that grasp
 
 
 @dataclass(frozen=True)
@@ -188,6 +189,7 @@ class Evaluation:
     b_z: float = 0.010  # half-width of the start height error (m)
     success_tolerance: float = 0.001  # success when z - z0 < this (m)
     timeout: float = 10.0  # (s)
+    grasp: str = "fresh"  # "fresh" per trial, or "carry" the previous trial's (see schema)
 
 
 @dataclass(frozen=True)
