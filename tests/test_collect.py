@@ -82,19 +82,22 @@ def test_label_at_a_known_offset(spec):
     assert np.rad2deg(np.abs(label[3:] - delta[3:]).max()) < 0.2
 
 
-def test_regrasp_registers_l_final_for_the_grasp_the_plug_is_really_in(spec):
+def test_regrasp_registers_l_final_for_the_grasp_the_plug_is_really_in(spec, tmp_path):
     """The label's L_final for a drawn grasp is where the oracle, reading the simulated plug,
     would put the TCP; the nominal L_final is off by the grasp error."""
+    import dataclasses
+
     from insertionctl.policy.oracle import oracle_target
 
+    on = dataclasses.replace(spec, collection=dataclasses.replace(spec.collection, regrasp=True))
     final = Pose.from_xyz_quat(spec.final_pose.position, spec.final_pose.quaternion)
-    plans = [labeled_plan(spec, final, seed=5, index=i) for i in range(40)]
+    plans = [labeled_plan(on, final, seed=5, index=i) for i in range(40)]
     grips = np.array([[*p.grip.offset, *p.grip.angle] for p in plans])
     g = spec.grasp
     assert np.all(np.abs(grips[:, 5] - g.angle[2]) <= g.noise_angle[2] + 1e-12)
     assert np.ptp(grips[:, 5]) > g.noise_angle[2] and np.ptp(grips[:, 0]) > g.noise_position[0]
     plan = max(plans, key=lambda p: abs(p.grip.angle[2]))  # the largest yaw error drawn
-    with SimCell(spec, SimConfig(cameras=CameraConfig(size=IMAGE)), cameras=False) as cell:
+    with SimCell(on, SimConfig(cameras=CameraConfig(size=IMAGE)), cameras=False) as cell:
         cell.reset(plan.start, plan.grip)
         cell.advance(0.2)
         registered, oracle = cell.final_pose_for(plan.grip), oracle_target(cell)
@@ -102,12 +105,19 @@ def test_regrasp_registers_l_final_for_the_grasp_the_plug_is_really_in(spec):
     assert np.abs(off[:3]).max() < 0.05e-3 and np.rad2deg(np.abs(off[3:]).max()) < 0.05
     nominal = correction(oracle, final)
     assert np.rad2deg(abs(nominal[5])) > 0.5  # what one shared registration would get wrong
-    # the grasp is drawn after the targets, so switching regrasp off keeps every target
-    import dataclasses
-
-    off_spec = dataclasses.replace(spec, collection=dataclasses.replace(spec.collection, regrasp=False))
-    same = labeled_plan(off_spec, final, seed=5, index=plans.index(plan))
+    # the grasp is drawn after the targets, so the default (off) keeps every target
+    same = labeled_plan(spec, final, seed=5, index=plans.index(plan))
     assert same.grip is None and all(np.array_equal(a.position, b.position) for a, b in zip(same.targets, plan.targets))
+    # and a collected dataset's labels are taken against each iteration's own registration
+    summary = collect(on, tmp_path, _settings(iterations=2, unlabeled=0, seed=5))
+    cols = _columns(summary.path)
+    plug = final @ nominal_grip(spec).plug_in_tcp()
+    rows = np.nonzero(cols["kind"] != KINDS.index("goal"))[0]
+    assert len(rows) > 5
+    for i in rows:
+        grip = plans[int(cols["iteration"][i])].grip
+        e = Pose.from_xyz_quat(cols["pose"][i, :3], cols["pose"][i, 3:])
+        assert np.allclose(cols["label"][i], correction(plug @ grip.plug_in_tcp().inverse(), e), atol=1e-9)
 
 
 # ------------------------------------------------------------------ Algorithm 1 targets
@@ -159,15 +169,11 @@ def test_dataset_contents(spec, clean):
     # the stereo pair differs (two viewpoints) and images change along a move
     assert not np.array_equal(cols["left"], cols["right"])
     assert len({cols["left"][i].tobytes() for i in range(len(kind))}) > len(kind) // 2
-    # labels are L_final - E of the recorded pose, exactly, with L_final registered for the
-    # iteration's own grasp (regrasp): the plug where the nominal grasp at L_final puts it
+    # labels are L_final - E of the recorded pose, exactly
     final = Pose.from_xyz_quat(spec.final_pose.position, spec.final_pose.quaternion)
-    plug = final @ nominal_grip(spec).plug_in_tcp()
-    labeled = np.nonzero(~unl & (kind != KINDS.index("goal")))[0]
-    for i in labeled[::7]:
-        grip = labeled_plan(spec, final, SMALL["seed"], int(cols["iteration"][i])).grip
+    for i in np.nonzero(~unl)[0][:20]:
         e = Pose.from_xyz_quat(cols["pose"][i, :3], cols["pose"][i, 3:])
-        assert np.allclose(label[i], correction(plug @ grip.plug_in_tcp().inverse(), e), atol=1e-9)
+        assert np.allclose(label[i], correction(final, e), atol=1e-9)
     # T_low presses the plug on the board: the sensor feels it along the tool axis
     low = kind == KINDS.index("low")
     assert np.abs(cols["force"][low, 2]).max() > 5.0

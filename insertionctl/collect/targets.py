@@ -8,7 +8,7 @@ Angles are perturbations of the final orientation in the tool frame: about the t
 std theta0, about the tool x and y axes with std tilt0 (the paper uses theta0 for all three;
 see the README for why tilt defaults to zero).
 
-With `collection.regrasp` (the default) each labeled iteration also draws its own grasp from
+With `collection.regrasp` each labeled iteration also draws its own grasp from
 `grasp.noise`, after the draws above, so the targets of a seed do not depend on it. Its
 labels are taken against L_final for that grasp (`SimCell.final_pose_for`). With one grasp
 for every sample, the fingers say as much about the correction as the plug does, and a

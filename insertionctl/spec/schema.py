@@ -246,9 +246,9 @@ class CollectionDoc(_Doc):
     points_per_move: int = Field(10, gt=0, description="Algorithm 1 P_rc: records per t_max.")
     unlabeled: int = Field(150, ge=0, description="Unlabeled samples around the hole.")
     regrasp: bool = Field(
-        True, description="Each labeled iteration holds the plug with its own draw of grasp.noise and registers L_final for "
-                          "that grasp (a real cell: open and close the fingers with the plug seated, read the TCP pose). "
-                          "false: every sample shares the nominal grasp, as one registration in the paper.")
+        False, description="true: each labeled iteration holds the plug with its own draw of grasp.noise and registers "
+                           "L_final for that grasp (a real cell: open and close the fingers with the plug seated, read the "
+                           "TCP pose). false: every sample shares the nominal grasp, one registration as in the paper.")
 
 
 class ExecutionDoc(_Doc):

@@ -162,7 +162,7 @@ class Collection:
     points_per_move: int = 10  # P_rc: records per t_max
     unlabeled: int = 150  # unlabeled samples around the hole
     tilt0: float = 0.0  # tilt std about the tool x and y axes (rad); the paper uses theta0 for all three
-    regrasp: bool = True  # each labeled iteration its own grasp draw, labelled for that grasp
+    regrasp: bool = False  # True: each labeled iteration its own grasp draw, labelled for that grasp
 
 
 @dataclass(frozen=True)
