@@ -6,8 +6,8 @@ description: >
   The default recipe with 2 x 2 anti-aliased camera images, the Delta and Relation losses
   weighting z by 2 and yaw by 8 (labels are normalised per axis), and 900 steps. On
   square_peg it takes the yaw error on unseen data from 0.74 to 0.41-0.51 deg. Check it
-  in closed loop: on usb it inserted 95/100 and 71/100 (two seeds) where the default inserts
-  100/100 with both (README, "Evaluation").
+  in closed loop: on usb, with a fresh grasp per trial, it inserted 89/100 at both seeds
+  where the default inserts 97/100 and 83/100 (README, "Evaluation").
 train:
   image_size: 64
   batch_size: 64
