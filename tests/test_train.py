@@ -58,7 +58,7 @@ def test_shipped_recipes_load():
     # `precise` is the default plus what it measured on square_peg's yaw: anti-aliased images,
     # yaw and z weighted, 900 steps; nothing else may differ, or its table would not compare
     precise = load_recipe(resolve_recipe("precise"))
-    assert precise.train == dataclasses.replace(t, steps=900, axis_weights=(1.0, 1.0, 2.0, 1.0, 1.0, 8.0))
+    assert precise.train == dataclasses.replace(t, steps=1200, axis_weights=(1.0, 1.0, 2.0, 1.0, 1.0, 8.0))
     assert precise.collect == dataclasses.replace(default.collect, supersample=2)
     assert t.axis_weights == paper.train.axis_weights == (1.0,) * 6 and default.collect.supersample == 1
 
