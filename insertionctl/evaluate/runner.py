@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 
 from insertionctl.evaluate.report import write_summary
-from insertionctl.evaluate.trials import run_trials
+from insertionctl.evaluate.trials import GRASP_MODES, run_trials
 from insertionctl.files import folder_lock, write_json
 from insertionctl.spec.fingerprint import spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
@@ -50,7 +50,7 @@ def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path
     (default: the spec's `evaluation.grasp`); `regrasp` (after a failure) needs carry.
     `files.FolderBusy` while another process evaluates into `out`."""
     grasp = grasp or spec.evaluation.grasp
-    if grasp not in ("fresh", "carry"):
+    if grasp not in GRASP_MODES:
         raise ValueError(f"--grasp: {grasp!r} is not fresh or carry")
     if regrasp and grasp != "carry":
         raise ValueError("--regrasp: re-grasping after a failure needs --grasp carry (fresh draws a grasp every trial)")
@@ -63,7 +63,6 @@ def _evaluate(spec, policy_name, trials, seed, out, checkpoint, record, regrasp,
     from insertionctl.sim.cameras import CameraConfig, camera_from_dict
     from insertionctl.sim.cell import SimCell, SimConfig
 
-    out = Path(out)
     sequence = len(spec.steps) > 1 and not insert_only
     needs_cameras = policy_name in LEARNED or record > 0 or sequence
     meta = {"task": spec.name, "policy": policy_name, "seed": seed, "spec_hash": spec_hash(spec),

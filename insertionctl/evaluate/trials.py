@@ -27,6 +27,7 @@ from insertionctl.robot.exceptions import RobotError
 from insertionctl.sim.cell import Grip, SimCell, sample_grip
 from insertionctl.sim.exceptions import SimulationError
 
+GRASP_MODES = ("fresh", "carry")
 CONTACT_FORCE = 1.0  # N: above this the plug is in contact, for contact duration and mean force
 START_CLEARANCE = 0.002  # m: the lowest start has the pin tips this far above the board
 
@@ -207,7 +208,7 @@ def run_trials(cell: SimCell, policy, trials: int, seed: int, out: Path | None, 
     `record` trials are written as GIFs to `out/episodes/`. `runner` runs one trial (default:
     `run_trial`, one insertion); it returns an object with `success`, `grip` and `as_dict()`."""
     grasp = grasp or cell.spec.evaluation.grasp
-    if grasp not in ("fresh", "carry"):
+    if grasp not in GRASP_MODES:
         raise ValueError(f"grasp: {grasp!r} is not fresh or carry")
     path = None if out is None else Path(out) / "trials.jsonl"
     rows = read_trials(path) if path is not None else []
