@@ -359,11 +359,11 @@ def train(
     if steps:
         r = dataclasses.replace(r, train=dataclasses.replace(r.train, steps=steps))
     out_dir = out_dir or Path("runs") / "+".join(s.name for s in specs) / "train"
-    if restart:
-        (out_dir / "checkpoint.pt").unlink(missing_ok=True)
     try:
         trainer = Trainer(r, [ds_path for ds_path in paths], out_dir, device, init)
-        resumed = trainer.resume()
+        # --restart does not delete the old checkpoint: the first save, under the folder's
+        # lock, replaces it, so a refused second process destroys nothing
+        resumed = 0 if restart else trainer.resume()
     except (CheckpointError, DatasetError, ValueError) as e:
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_SPEC) from None

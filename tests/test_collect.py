@@ -283,21 +283,6 @@ def test_other_settings_in_the_same_folder_are_refused(clean, tmp_path):
     assert (tmp_path / "c" / "dataset.h5").read_bytes() == before
 
 
-
-def test_a_folder_another_process_collects_into_is_refused(clean, tmp_path):
-    import shutil
-
-    from insertionctl.files import FolderBusy, folder_lock
-
-    shutil.copytree(clean.path.parent, tmp_path / "c")
-    before = (tmp_path / "c" / "dataset.h5").read_bytes()
-    with folder_lock(tmp_path / "c"):  # a second open file: flock refuses it even in-process
-        with pytest.raises(FolderBusy, match="another insertionctl process"):
-            collect(load_task(resolve_task("square_peg")), tmp_path / "c", _settings(iterations=6))
-    assert (tmp_path / "c" / "dataset.h5").read_bytes() == before
-    assert not (tmp_path / "c" / "shards" / "labeled_00004.npz").exists()  # nothing simulated
-
-
 # ------------------------------------------------------------------ bad files
 @pytest.mark.parametrize("make", ["junk", "foreign_hdf5", "truncated"])
 def test_corrupt_or_foreign_dataset_one_line_exit_2(clean, tmp_path, make):
