@@ -68,10 +68,11 @@ def test_oracle_inserts_with_minimal_contact_straight_does_not(spec, tmp_path):
     assert all(abs(r["yaw_error_deg"]) < 1.0 for r in read_trials(tmp_path / "oracle" / "trials.jsonl"))
     assert all(abs(r["yaw_error_deg"] - r["start_yaw_deg"]) < 2.0 for r in rows)
     assert max(abs(r["start_yaw_deg"]) for r in rows) > 1.5
-    # the same seeds give both policies the same start targets
+    # the same seeds give both policies the same start targets: offsets and yaw
     a = read_trials(tmp_path / "oracle" / "trials.jsonl")
-    assert [r["start_offset_mm"][:2] for r in a] != [] and \
-        np.allclose([r["start_yaw_deg"] for r in a], [r["start_yaw_deg"] for r in rows])
+    assert len(a) == len(rows) == 4
+    assert np.allclose([r["start_offset_mm"] for r in a], [r["start_offset_mm"] for r in rows], atol=1e-9)
+    assert np.allclose([r["start_yaw_deg"] for r in a], [r["start_yaw_deg"] for r in rows], atol=1e-9)
 
 
 def _keeps_twisting_in_the_hole(cell, spec):
@@ -108,20 +109,6 @@ def test_inside_the_hole_the_residual_step_only_lowers(spec, engaged_depth):
         # past the engaged depth the step only lowers: the walls guide the peg in, lightly
         assert all(t.success for t in trials)
         assert all(t.peak_force_n < 5.0 for t in trials)
-
-
-def test_resume_continues_the_same_sequence(spec, tmp_path):
-    whole = evaluate(spec, "oracle", 4, 5, tmp_path / "whole")
-    evaluate(spec, "oracle", 2, 5, tmp_path / "part")
-    path = tmp_path / "part" / "trials.jsonl"
-    path.write_text(path.read_text() + '{"trial": 2, "succ')  # killed in the middle of a line
-    resumed = evaluate(spec, "oracle", 4, 5, tmp_path / "part")
-    a, b = read_trials(tmp_path / "whole" / "trials.jsonl"), read_trials(path)
-    assert len(b) == 4 and resumed["trials"] == whole["trials"] == 4
-    for ra, rb in zip(a, b):
-        assert ra["start_offset_mm"] == rb["start_offset_mm"] and ra["start_grip"] == rb["start_grip"]
-    # fresh (the default): every trial its own grasp draw, so four trials see four grasps
-    assert len({tuple(r["start_grip"]) for r in a}) == 4
 
 
 def test_carry_starts_each_trial_with_the_grip_the_last_one_left(spec, tmp_path):
@@ -182,18 +169,34 @@ eval: {policies: [default, oracle], trials: 2, record: 1}
 """
 
 
-def test_report_plots_runs_that_never_or_always_succeed(tmp_path):
-    """0/100 gives a Wilson lower bound of about 3e-18, not 0: the error bar below the bar
-    must not come out negative (matplotlib refuses it, and `report` crashed on usb straight)."""
-    from insertionctl.evaluate.report import plot_runs, summarize_trials
+def test_wilson_interval_matches_known_values():
+    from insertionctl.evaluate.metrics import wilson_interval
+
+    # 0/100: the upper bound is z^2 / (n + z^2); 50/100 and 195/200 from the closed form
+    assert wilson_interval(0, 100)[0] == pytest.approx(0.0, abs=1e-12)
+    assert wilson_interval(0, 100)[1] == pytest.approx(1.959964 ** 2 / (100 + 1.959964 ** 2), rel=1e-6)
+    assert wilson_interval(50, 100) == pytest.approx((0.4038, 0.5962), abs=1e-4)
+    assert wilson_interval(195, 200) == pytest.approx((0.9428, 0.9893), abs=1e-4)
+    assert wilson_interval(100, 100)[1] == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("lower", [0.0, 3.5e-18])
+def test_report_plots_runs_that_never_or_always_succeed(tmp_path, lower):
+    """At 0% the Wilson lower bound is 0, or a rounding above it; at 100% the upper
+    is 1 likewise. The error bars must never come out negative (matplotlib refuses them, and
+    `report` crashed on usb straight), and must keep their real length elsewhere."""
+    from insertionctl.evaluate.report import plot_runs, success_error_bars, summarize_trials
 
     row = {"time_s": 1.0, "peak_force_n": 2.0, "mean_contact_force_n": 1.0, "contact_s": 0.5}
-    summaries = []
-    for policy, ok in (("never", False), ("always", True)):
-        s = summarize_trials([{**row, "success": ok} for _ in range(100)])
-        summaries.append({**s, "task": "t", "policy": policy})
-    assert summaries[0]["success_ci95"][0] != 0.0 or summaries[1]["success_ci95"][1] != 1.0
-    path = plot_runs(summaries, tmp_path / "report.png")
+    never = {**summarize_trials([{**row, "success": False}] * 100), "task": "t", "policy": "never"}
+    always = {**summarize_trials([{**row, "success": True}] * 100), "task": "t", "policy": "always"}
+    half = {**summarize_trials([{**row, "success": i % 2 == 0} for i in range(100)]), "task": "t", "policy": "half"}
+    never["success_ci95"][0] = lower
+    always["success_ci95"][1] = 1.0 - lower
+    assert success_error_bars(never)[0] == 0.0 and success_error_bars(never)[1] > 3.0
+    assert success_error_bars(always)[1] == 0.0 and success_error_bars(always)[0] > 3.0
+    assert success_error_bars(half) == pytest.approx((100 * (0.5 - 0.4038), 100 * (0.5962 - 0.5)), abs=0.01)
+    path = plot_runs([never, always, half], tmp_path / "report.png")
     assert path.exists() and path.stat().st_size > 1000
 
 

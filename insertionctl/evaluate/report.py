@@ -90,6 +90,14 @@ def load_runs(paths: list[Path]) -> list[dict]:
     return found
 
 
+def success_error_bars(summary: dict) -> tuple[float, float]:
+    """How far the 95% interval reaches below and above the success rate, in percent points.
+    Never negative (matplotlib refuses that): at 0% or 100% the Wilson bound and the rate
+    differ by rounding only, either way."""
+    rate, (lo, hi) = summary["success_rate"], summary["success_ci95"]
+    return max(0.0, 100 * (rate - lo)), max(0.0, 100 * (hi - rate))
+
+
 def plot_runs(summaries: list[dict], out: Path) -> Path:
     """Success rate (with 95% CI) and mean time per task, bars grouped by policy."""
     import matplotlib
@@ -105,9 +113,8 @@ def plot_runs(summaries: list[dict], out: Path) -> Path:
     for j, pol in enumerate(policies):
         by = {s["task"]: s for s in summaries if s["policy"] == pol}
         rate = [100 * by[t]["success_rate"] if t in by else np.nan for t in tasks]
-        # clipped at 0: at 0% or 100% the Wilson bound and the rate differ by rounding only
-        lo = [max(0.0, 100 * (by[t]["success_rate"] - by[t]["success_ci95"][0])) if t in by else 0 for t in tasks]
-        hi = [max(0.0, 100 * (by[t]["success_ci95"][1] - by[t]["success_rate"])) if t in by else 0 for t in tasks]
+        bars = [success_error_bars(by[t]) if t in by else (0.0, 0.0) for t in tasks]
+        lo, hi = [b[0] for b in bars], [b[1] for b in bars]
         tm = [by[t]["time_mean_s"] if t in by else np.nan for t in tasks]
         a1.bar(x + j * width, rate, width, yerr=[lo, hi], capsize=3, label=pol)
         a2.bar(x + j * width, tm, width, label=pol)
