@@ -54,3 +54,58 @@ def torch_one_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(before)
+
+
+# ------------------------------------------------------------------ shared learning fixtures
+SMALL_IMAGE = 32  # px: the learning tests' camera and network resolution
+
+
+def small_recipe(**train):
+    """The default recipe at the learning tests' size; `train` overrides its training fields."""
+    import dataclasses
+
+    from insertionctl.learn.recipe import load_recipe, resolve_recipe
+
+    r = load_recipe(resolve_recipe("default"))
+    base = dict(image_size=SMALL_IMAGE, batch_size=32, steps=4, eval_every=2, threads=2)
+    return dataclasses.replace(r, train=dataclasses.replace(r.train, **{**base, **train}))
+
+
+@pytest.fixture
+def restore_torch_threads():
+    """The trainer and the learned policy set torch's global thread count; put it back."""
+    import torch
+
+    before = torch.get_num_threads()
+    yield
+    torch.set_num_threads(before)
+
+
+@pytest.fixture(scope="session")
+def square_peg_dataset(tmp_path_factory) -> Path:
+    """A real square_peg collection: 48 iterations of Algorithm 1 at 32 px, two workers."""
+    from insertionctl.collect.runner import CollectSettings, collect
+    from insertionctl.sim.cameras import CameraConfig
+    from insertionctl.sim.cell import SimConfig
+    from insertionctl.spec import load_task, resolve_task
+
+    out = tmp_path_factory.mktemp("square_peg_collect")
+    spec = load_task(resolve_task("square_peg"))
+    settings = CollectSettings(48, 30, seed=1, workers=2, sim=SimConfig(cameras=CameraConfig(size=SMALL_IMAGE)))
+    return collect(spec, out, settings).path
+
+
+@pytest.fixture(scope="session")
+def trained_square_peg(square_peg_dataset, tmp_path_factory):
+    """One small network trained on that collection (250 steps), shared by the tests that
+    check it learned and the ones that run it in closed loop. Returns its TrainResult."""
+    import torch
+
+    from insertionctl.learn.trainer import Trainer
+
+    before = torch.get_num_threads()
+    out = tmp_path_factory.mktemp("square_peg_train")
+    try:
+        return Trainer(small_recipe(steps=250, eval_every=250, lr=1e-3), [square_peg_dataset], out).fit()
+    finally:
+        torch.set_num_threads(before)

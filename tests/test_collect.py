@@ -68,18 +68,30 @@ def test_correction_round_trip_is_exact():
 
 
 def test_label_at_a_known_offset(spec):
-    """Put the robot at E = L_final - delta in free space: the recorded label is delta."""
+    """An iteration of Algorithm 1 held at E = L_final - delta, in free space 25 mm above the
+    hole: the labels it records are delta, and moving the recorded pose by its recorded label
+    lands on where the simulated plug really inserts (read from the plug, not from L_final)."""
+    from insertionctl.collect.episode import run_iteration
+    from insertionctl.collect.targets import IterationPlan
+    from insertionctl.policy.oracle import oracle_target
+
     delta = np.array([0.003, -0.002, -0.025, 0.0, 0.0, np.deg2rad(4.0)])
+    final = Pose.from_xyz_quat(spec.final_pose.position, spec.final_pose.quaternion)
+    # the pose from which adding delta (position in world, then the yaw) lands on L_final
+    start = Pose(final.position - delta[:3], rotation_from_rotvec(-delta[3:]) @ final.rotation)
+    plan = IterationPlan(0, 0, start, (start,), ("high",), (3,))
     with SimCell(spec, SimConfig(cameras=CameraConfig(size=IMAGE))) as cell:
-        final = cell.final_pose
-        # the pose from which adding delta lands on L_final (25 mm above it)
-        rot = rotation_from_rotvec(-delta[3:]) @ final.rotation
-        start = Pose(final.position - delta[:3], rot)
-        cell.reset(start)
-        cell.advance(0.3)
-        label = correction(final, cell.observe().pose)
-    assert np.abs(label[:3] - delta[:3]).max() < 0.5e-3
-    assert np.rad2deg(np.abs(label[3:] - delta[3:]).max()) < 0.2
+        record = run_iteration(cell, plan)
+        truth = oracle_target(cell)
+    labels, poses = record.columns["label"], record.columns["pose"]
+    assert labels.shape == (3, 6) and list(record.columns["kind"]) == [KINDS.index("high")] * 3
+    for label, pose in zip(labels, poses):
+        # the arm holds E to within its tracking error
+        assert np.abs(label[:3] - delta[:3]).max() < 0.3e-3, label
+        assert np.rad2deg(np.abs(label[3:] - delta[3:]).max()) < 0.1, label
+        reached = apply_correction(Pose.from_xyz_quat(pose[:3], pose[3:]), label)
+        assert np.linalg.norm(reached.position - truth.position) < 0.05e-3
+        assert np.rad2deg(np.linalg.norm(rotvec_from_rotation(truth.rotation.T @ reached.rotation))) < 0.05
 
 
 def test_regrasp_registers_l_final_for_the_grasp_the_plug_is_really_in(spec, tmp_path):

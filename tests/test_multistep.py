@@ -82,6 +82,56 @@ def test_a_turn_that_never_matches_its_goal_gives_up_and_fails_on_ground_truth(l
     assert row["step_results"][2]["outcome"] == "not_run" and row["steps_done"] == 1
 
 
+def _one_trial(spec, tmp_path, **execution) -> dict:
+    tuned = dataclasses.replace(spec, execution=dataclasses.replace(spec.execution, **execution))
+    s = evaluate(tuned, "oracle", 1, 0, tmp_path / "run")
+    row = json.loads((tmp_path / "run" / "trials.jsonl").read_text().splitlines()[0])
+    return {"summary": s, "row": row, "turns": row["step_results"][1:]}
+
+
+def test_goals_are_captured_at_each_steps_true_angle(lock, monkeypatch):
+    """Goal 1 is the lock at 90 deg, goal 2 back at 0, by the lock's joint, not by the TCP."""
+    import insertionctl.evaluate.multistep as multistep
+
+    reached = []
+    original = multistep.turn_lock_to
+
+    def recording(cell, angle, hold, rate, timeout=8.0):
+        reached.append((angle, original(cell, angle, hold, rate, timeout)))
+        return reached[-1][1]
+
+    monkeypatch.setattr(multistep, "turn_lock_to", recording)
+    with SimCell(lock) as cell:
+        capture_goals(cell)
+    assert [math.degrees(a) for a, _ in reached] == pytest.approx([90.0, 0.0])
+    for target, got in reached:
+        assert abs(got - target) < math.radians(1.0), (math.degrees(target), math.degrees(got))
+
+
+def test_a_switch_that_fires_early_fails_on_the_locks_true_angle(lock, tmp_path):
+    """A threshold every view passes ends each turn at once, 'similar' by the images; the lock
+    has barely moved, so the step fails: the trial is judged by the joint, not the switch."""
+    t = _one_trial(lock, tmp_path, similarity_threshold=-1.0)
+    first = t["turns"][0]
+    assert first["outcome"] == "similar" and not first["success"]
+    assert abs(first["lock_deg"]) < 10.0 and first["target_deg"] == pytest.approx(90.0)
+    assert t["row"]["steps_done"] == 1 and not t["row"]["success"] and t["summary"]["successes"] == 0
+    assert t["turns"][1]["outcome"] == "not_run"
+
+
+def test_a_turn_that_passes_its_goal_stops_at_the_similarity_peak(lock, tmp_path):
+    """With a threshold no view reaches and room to overshoot, the turn ends when the similarity,
+    having risen, falls from its best: just past the goal, where the lock is within tolerance."""
+    t = _one_trial(lock, tmp_path, similarity_threshold=1.0, turn_overshoot=math.radians(20))
+    outcomes = [turn["outcome"] for turn in t["turns"]]
+    assert outcomes == ["peak", "peak"], t["turns"]
+    for turn, step in zip(t["turns"], lock.steps[1:]):
+        assert turn["similarity"] < turn["similarity_best"] and turn["similarity_best"] >= 0.8
+        assert abs(turn["lock_deg"] - turn["target_deg"]) <= math.degrees(step.tolerance)
+        assert turn["success"]
+    assert t["row"]["success"] and t["row"]["steps_done"] == 3
+
+
 def test_insert_only_evaluates_one_step(lock, tmp_path):
     s = evaluate(lock, "oracle", 1, 0, tmp_path / "run", insert_only=True)
     assert s["successes"] == 1 and "steps" not in s and s["sequence"] == ["insert"]

@@ -4,6 +4,7 @@ the F/T sensor is tared, the lock turns on its joint, instability is raised."""
 import dataclasses
 
 import numpy as np
+import pinocchio as pin
 import pybullet as pb
 import pytest
 
@@ -28,14 +29,22 @@ def test_pinocchio_fk_matches_pybullet(cell):
         for i, j in enumerate(ARM_JOINTS):
             pb.resetJointState(cell.arm, j, q[i], physicsClientId=cell.client)
         state = pb.getLinkState(cell.arm, TCP_LINK, computeForwardKinematics=True, physicsClientId=cell.client)
-        assert np.linalg.norm(np.array(state[4]) - cell.kin.forward(q).position) < 1e-6
+        fk = cell.kin.forward(q)
+        assert np.linalg.norm(np.array(state[4]) - fk.position) < 1e-6
+        # PyBullet's quaternion is (x, y, z, w), as Pose's
+        r_pb = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        assert np.linalg.norm(pin.log3(r_pb.T @ fk.rotation)) < 1e-6
 
 
 def test_ik_reaches_1e6(cell):
     target = Pose(cell.approach_pose(0.03).position + [0.01, -0.02, 0.005],
                   rotation_from_rpy(0.1, -0.05, 0.2) @ cell.approach_pose(0.03).rotation)
     q = cell.kin.inverse(target, np.array([0, -1.9, 1.9, -1.57, -1.57, 0]), tol=1e-6)
-    assert np.linalg.norm(cell.kin.forward(q).position - target.position) < 1e-6
+    reached = cell.kin.forward(q)
+    assert np.linalg.norm(reached.position - target.position) < 1e-6
+    assert np.linalg.norm(pin.log3(target.rotation.T @ reached.rotation)) < 1e-6
+    # and the solution is not the start: the target is 1-2 cm and 0.2 rad away from it
+    assert np.linalg.norm(pin.log3(cell.approach_pose(0.03).rotation.T @ reached.rotation)) > 0.1
 
 
 def test_free_motion_tracks_and_stays_straight(cell):
@@ -53,7 +62,7 @@ def test_free_motion_tracks_and_stays_straight(cell):
     assert worst < 1e-4
 
 
-def test_wrench_is_tared_in_free_space_and_reads_a_push(cell):
+def test_wrench_is_tared_in_free_space(cell):
     cell.reset(cell.approach_pose(0.03))
     cell.advance(0.2)
     w = cell.wrench()
@@ -63,6 +72,27 @@ def test_wrench_is_tared_in_free_space_and_reads_a_push(cell):
     cell.move_to(tilted, timeout=2.0)
     cell.advance(0.3)
     assert np.linalg.norm(cell.wrench().force) < 0.5
+
+
+@pytest.mark.parametrize("depth", [0.001, 0.003])
+def test_wrench_reads_a_push_on_the_board(cell, depth):
+    """The plug held beside the hole and commanded `depth` below the board's face: at rest the
+    board pushes back with what the impedance law pushes down with, K times the pose error. In
+    TCP axes (z along the tool, pointing down) that push is -z."""
+    spec = cell.spec
+    start = cell.approach_pose(0.02)
+    beside = start.position + np.array([spec.plug.clearance + 0.003, 0.0, 0.0])
+    cell.reset(Pose(beside, start.rotation))
+    face = cell.final_pose.position[2] + spec.socket.insertion_depth
+    target = Pose(np.r_[beside[:2], face - depth], start.rotation)
+    cell.move_to(target, timeout=1.5)
+    cell.advance(0.5)
+    pose, w = cell.pose(), cell.wrench()
+    push = -cell.cfg.gains.stiffness * (target.position - pose.position)  # what the board must supply
+    assert push[2] > 0.8 * cell.cfg.gains.stiffness * depth  # the board stopped the plug
+    assert np.allclose(pose.rotation @ w.force, push, atol=0.1 + 0.02 * np.linalg.norm(push))
+    assert w.force[2] < -0.8 * cell.cfg.gains.stiffness * depth
+    assert np.linalg.norm(w.moment) < 0.05  # pressed straight down at the TCP, nearly no moment
 
 
 def test_pressing_on_board_force_is_bounded(cell):

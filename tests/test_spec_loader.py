@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -54,7 +55,7 @@ def test_usb_values():
     assert spec.grasp.noise_angle == pytest.approx((0, 0, math.radians(1)))
     assert spec.grasp.slip and spec.grasp.slip_force == 40.0
     assert spec.final_pose.position[:2] == pytest.approx((0.45, 0.0))
-    assert spec.source == "tasks/usb.yaml" or spec.source.endswith("usb.yaml")
+    assert Path(spec.source).resolve() == resolve_task("usb").resolve()
 
 
 def test_profile_kinds_in_si():
@@ -152,3 +153,23 @@ def test_resolve_task_unknown_name_lists_shipped():
 def test_resolve_task_missing_path():
     with pytest.raises(SpecError, match="file not found"):
         resolve_task("somewhere/missing.yaml")
+
+
+def test_defaults_are_the_papers_values(write_task):
+    """A task that says nothing about collection, evaluation or timing gets the paper's protocol
+    (its Algorithm 1 inputs, its test procedure, the UR5e's 125 Hz commands and 500 Hz F/T), in
+    SI. These are pinned to the paper's numbers, not to another copy in the code."""
+    from insertionctl.sim.cell import SimConfig
+
+    spec = load_task(write_task(BASE))
+    ev, co = spec.evaluation, spec.collection
+    # test procedure: T uniform in B_xy x B_theta x B_z; success z - z0 < 1 mm; fail after 10 s; 200 trials
+    assert (ev.b_xy, ev.b_z, ev.success_tolerance, ev.timeout, ev.trials) == pytest.approx((0.005, 0.010, 0.001, 10.0, 200))
+    assert math.degrees(ev.b_theta) == pytest.approx(5.0)
+    # Algorithm 1: N = 150 iterations, 150 unlabeled images, z_max = 50 mm; the paper's
+    # r0 = 10 mm and theta0 = 10 deg are its maxima of a normal draw, read as 2 std
+    assert (co.iterations, co.unlabeled, co.z_max) == pytest.approx((150, 150, 0.050))
+    assert co.r0 == pytest.approx(0.010 / 2) and math.degrees(co.theta0) == pytest.approx(10.0 / 2)
+    sim = SimConfig()
+    assert 1 / (sim.dt * sim.control_period) == pytest.approx(125.0)
+    assert 1 / (sim.dt * sim.ft_period) == pytest.approx(500.0)

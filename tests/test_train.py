@@ -12,31 +12,25 @@ import numpy as np
 import pytest
 import torch
 
-from insertionctl.collect.runner import CollectSettings, collect
 from insertionctl.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from insertionctl.learn.recipe import RecipeError, load_recipe, resolve_recipe
 from insertionctl.learn.trainer import Trainer, pick_device, validation_table
-from insertionctl.sim.cameras import CameraConfig
-from insertionctl.sim.cell import SimConfig
 from insertionctl.spec import load_task, resolve_task
 
+from conftest import SMALL_IMAGE, small_recipe
+
 CLI = [sys.executable, "-m", "insertionctl"]
-IMAGE = 32
+IMAGE = SMALL_IMAGE
+_recipe = small_recipe
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory) -> Path:
-    """A real square_peg collection: 48 iterations of Algorithm 1 at 32 px, two workers."""
-    out = tmp_path_factory.mktemp("collect")
-    spec = load_task(resolve_task("square_peg"))
-    s = collect(spec, out, CollectSettings(48, 30, seed=1, workers=2, sim=SimConfig(cameras=CameraConfig(size=IMAGE))))
-    return s.path
+def dataset(square_peg_dataset) -> Path:
+    return square_peg_dataset
 
 
-def _recipe(**train):
-    r = load_recipe(resolve_recipe("default"))
-    base = dict(image_size=IMAGE, batch_size=32, steps=4, eval_every=2, threads=2)
-    return dataclasses.replace(r, train=dataclasses.replace(r.train, **{**base, **train}))
+# the trainer sets torch's global thread count from its recipe
+pytestmark = pytest.mark.usefixtures("restore_torch_threads")
 
 
 # ------------------------------------------------------------------ recipes
@@ -56,7 +50,7 @@ def test_shipped_recipes_load():
         r = load_recipe(resolve_recipe(name)).train
         assert (r.loss_weights, r.augment_erase, r.augment_random_conv) == (t.loss_weights, 0.0, 0.0), name
     # `precise` is the default plus what it measured on square_peg's yaw: anti-aliased images,
-    # yaw and z weighted, 900 steps; nothing else may differ, or its table would not compare
+    # yaw and z weighted, 1200 steps; nothing else may differ, or its table would not compare
     precise = load_recipe(resolve_recipe("precise"))
     assert precise.train == dataclasses.replace(t, steps=1200, axis_weights=(1.0, 1.0, 2.0, 1.0, 1.0, 8.0))
     assert precise.collect == dataclasses.replace(default.collect, supersample=2)
@@ -178,21 +172,72 @@ def test_interrupted_training_resumes_to_the_same_weights(dataset, tmp_path):
         other.resume()
 
 
-def test_fine_tuning_starts_from_the_pretrained_weights_and_normalisation(dataset, tmp_path):
-    base = Trainer(_recipe(), [dataset], tmp_path / "base")
-    base.fit()
-    # another normalisation than this dataset's own, so keeping the pretrained one is visible
-    base.data.norm = dataclasses.replace(base.data.norm, std=base.data.norm.std * 2)
-    base.save()
-    tuned = Trainer(_recipe(steps=2, lr=1e-5), [dataset], tmp_path / "tuned", init=tmp_path / "base" / "checkpoint.pt")
-    a, b = base.model.state_dict(), tuned.model.state_dict()
-    assert all(torch.equal(a[k], b[k]) for k in a)  # both encoders, before any step
-    assert np.allclose(tuned.data.norm.std, base.data.norm.std)
-    assert tuned.fingerprint != Trainer(_recipe(steps=2, lr=1e-5), [dataset], tmp_path / "x").fingerprint
-    tuned.fit()
+@pytest.fixture(scope="module")
+def ac_2pin_dataset(tmp_path_factory) -> Path:
+    """A second task's small collection, the new task fine-tuning adapts to: two blades,
+    which the square_peg network reads badly (a round peg it already reads well)."""
+    from insertionctl.collect.runner import CollectSettings, collect
+    from insertionctl.sim.cameras import CameraConfig
+    from insertionctl.sim.cell import SimConfig
+
+    out = tmp_path_factory.mktemp("ac_2pin_collect")
+    settings = CollectSettings(20, 0, seed=2, workers=2, sim=SimConfig(cameras=CameraConfig(size=IMAGE)))
+    return collect(load_task(resolve_task("ac_2pin")), out, settings).path
+
+
+def _xy_error(v: dict) -> float:
+    return v["delta"]["x"] + v["delta"]["y"]
+
+
+def test_fine_tuning_trains_the_pretrained_network_on_the_new_task(trained_square_peg, ac_2pin_dataset, tmp_path):
+    base_ck = trained_square_peg.out / "checkpoint.pt"
+    base = load_checkpoint(base_ck)
+    steps = 40
+    # the finetune recipe's learning rate and no warm-up
+    recipe = _recipe(steps=steps, eval_every=steps, lr=2e-4, warmup_steps=0)
+    tuned = Trainer(recipe, [ac_2pin_dataset], tmp_path / "tuned", init=base_ck)
+    # it starts from the pretrained weights (both encoders) and keeps their normalisation
+    start = {k: v.clone() for k, v in tuned.model.state_dict().items()}
+    assert all(torch.equal(start[k], base["model"][k]) for k in base["model"])
+    assert np.allclose(tuned.data.norm.std, base["normalization"]["std"])
+    assert np.allclose(tuned.data.norm.mean, base["normalization"]["mean"])
+    # with a fresh optimiser and schedule: no moments, step 0, the warm-up's first learning rate
+    assert tuned.step == 0 and len(tuned.opt.state) == 0
+    assert tuned.fingerprint != Trainer(_recipe(steps=steps), [ac_2pin_dataset], tmp_path / "x").fingerprint
+    tuned.recalibrate()
+    before = tuned.evaluate()
+    result = tuned.fit()
+    assert result.steps == steps and tuned.history[0]["step"] == 1
+    assert tuned.history[0]["lr"] > 0.99 * 2e-4  # the cosine schedule from its top, not from the base's end
+    # the weights moved from the start, and the error on the new task fell
+    moved = [k for k, v in tuned.model.state_dict().items() if v.is_floating_point() and not torch.allclose(v, start[k])]
+    assert len(moved) > 20
+    after = result.validation
+    assert _xy_error(after) < 0.6 * _xy_error(before), (before["delta"], after["delta"])
+    assert after["delta"]["rz"] < before["delta"]["rz"], (before["delta"], after["delta"])
     ck = load_checkpoint(tmp_path / "tuned")
-    assert np.allclose(ck["normalization"]["std"], base.data.norm.std)
-    assert json.loads(ck["init"])["tasks"] == ["square_peg"]
+    assert ck["step"] == steps and json.loads(ck["init"])["tasks"] == ["square_peg"]
+    assert np.allclose(ck["normalization"]["std"], base["normalization"]["std"])
+
+
+def test_train_init_through_the_cli(trained_square_peg, ac_2pin_dataset, tmp_path):
+    recipe = tmp_path / "r.yaml"
+    recipe.write_text(f"name: r\ntrain: {{image_size: {IMAGE}, batch_size: 16, steps: 3, eval_every: 3, threads: 1}}\n")
+    base_ck = trained_square_peg.out / "checkpoint.pt"
+    cmd = CLI + ["train", "--task", "ac_2pin", "--dataset", str(ac_2pin_dataset), "--recipe", str(recipe),
+                 "--init", str(base_ck), "--out", str(tmp_path / "t")]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "trained ac_2pin: 3 steps" in r.stdout
+    ck = load_checkpoint(tmp_path / "t")
+    init = json.loads(ck["init"])
+    assert ck["step"] == 3 and init["tasks"] == ["square_peg"] and init["fingerprint"] == load_checkpoint(base_ck)["fingerprint"]
+    assert [d["task"] for d in ck["datasets"]] == ["ac_2pin"]
+
+
+def test_fine_tuning_refuses_a_start_network_of_other_optics(dataset, tmp_path):
+    base = Trainer(_recipe(steps=1), [dataset], tmp_path / "base")
+    base.save()
     # a network trained at another image size cannot be the start
     with pytest.raises(CheckpointError, match="px"):
         Trainer(_recipe(image_size=48), [dataset], tmp_path / "y", init=tmp_path / "base" / "checkpoint.pt")
@@ -229,19 +274,17 @@ def test_corrupt_or_foreign_checkpoint_one_line(dataset, tmp_path, make):
 
 
 # ------------------------------------------------------------------ it learns
-def test_end_to_end_training_beats_the_mean_baseline(dataset, tmp_path):
+def test_end_to_end_training_beats_the_mean_baseline(trained_square_peg):
     """A few CPU minutes on a real collection bring held-out Delta error to at most half of
     predicting the mean in x, y and z; yaw, the hardest axis from 32 px images, must at
     least clearly beat the mean."""
-    torch.set_num_threads(2)
-    tr = Trainer(_recipe(steps=250, eval_every=250, lr=1e-3), [dataset], tmp_path)
-    result = tr.fit()
-    v = result.validation
+    v = trained_square_peg.validation
     for axis, ratio in (("x", 0.5), ("y", 0.5), ("z", 0.5), ("rz", 0.8)):
         assert v["delta"][axis] <= ratio * v["delta_mean_baseline"][axis], (axis, v["delta"], v["delta_mean_baseline"])
-    losses = (tmp_path / "losses.csv").read_text().splitlines()
+    out = trained_square_peg.out
+    losses = (out / "losses.csv").read_text().splitlines()
     assert len(losses) == 251
     first, last = [float(x) for x in losses[1].split(",")[2:3]], [float(x) for x in losses[-1].split(",")[2:3]]
     assert last[0] < first[0]
-    assert (tmp_path / "losses.png").stat().st_size > 1000
-    assert "mean baseline" in (tmp_path / "validation.md").read_text()
+    assert (out / "losses.png").stat().st_size > 1000
+    assert "mean baseline" in (out / "validation.md").read_text()
