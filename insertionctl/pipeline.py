@@ -5,8 +5,10 @@ Stages: collect -> train -> eval (one per policy). A recipe listing `tasks` (or 
 `collect:NAME` stage and trains one network on them all; eval always runs the given task. A stage's key is the content hash of what
 it depends on: the resolved spec, its own settings from the recipe, and the keys of the
 stages it reads. A finished stage writes `stage.json` with its key last, atomically; a stage
-whose folder holds a `stage.json` with the same key is reused, any other is (re-)run. The
-stage folder also gets the resolved spec and recipe beside its output.
+whose folder holds a `stage.json` with the same key is reused, any other is (re-)run. A
+stage that began with the same key and was interrupted resumes what it finished, as the
+stage command run alone would. The stage folder also gets the resolved spec and recipe
+beside its output.
 """
 
 from __future__ import annotations
@@ -29,14 +31,25 @@ class Stage:
     settings: dict
     needs: list[str] = field(default_factory=list)
     key: str = ""
-    status: str = ""  # reuse | run | stale | forced
+    status: str = ""  # reuse | run | resume (an interrupted run of the same key) | stale | forced
     spec: TaskSpec | None = None  # the task a collect stage collects (default: the run's)
 
     def done_key(self) -> str | None:
-        try:
-            return json.loads((self.folder / "stage.json").read_text()).get("key")
-        except (OSError, json.JSONDecodeError):
-            return None
+        return _read_key(self.folder / "stage.json")
+
+    def started_key(self) -> str | None:
+        """The key of the run that began this stage here and has not finished it yet."""
+        return _read_key(self.folder / STARTED)
+
+
+STARTED = "stage.started.json"  # written when a stage begins: an unfinished run's inputs
+
+
+def _read_key(path: Path) -> str | None:
+    try:
+        return json.loads(path.read_text()).get("key")
+    except (OSError, json.JSONDecodeError, AttributeError):
+        return None
 
 
 def training_tasks(spec: TaskSpec, recipe: Recipe) -> list[TaskSpec]:
@@ -102,7 +115,7 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
         if s.name in force or s.name.split(":")[0] in force:
             s.status = "forced"
         elif upstream or s.done_key() != s.key:
-            s.status = "stale" if s.done_key() else "run"
+            s.status = "stale" if s.done_key() else "resume" if s.started_key() == s.key else "run"
         else:
             s.status = "reuse"
         if s.status != "reuse":
@@ -115,11 +128,25 @@ def _mark_done(stage: Stage, spec: TaskSpec, recipe: Recipe, started: float, ext
     write_json(stage.folder / "recipe.json", recipe.as_dict())
     write_json(stage.folder / "stage.json", {"stage": stage.name, "settings": stage.settings, "seconds": time.time() - started,
                                               **extra, "key": stage.key})
+    (stage.folder / STARTED).unlink(missing_ok=True)
+
+
+def _prepare_folder(stage: Stage) -> None:
+    """Keep what an interrupted run of this very stage left (the stage commands resume it:
+    collect from its shards, train from its checkpoint, eval from its trials); anything else
+    in the folder was made from other inputs, or is forced, and goes."""
+    import shutil
+
+    if stage.folder.exists() and stage.status != "resume":
+        # not from under a `collect`/`train`/`eval` another process runs into this folder
+        with folder_lock(stage.folder):
+            shutil.rmtree(stage.folder)
+    write_json(stage.folder / STARTED, {"stage": stage.name, "key": stage.key})
 
 
 def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progress_factory) -> list[dict]:
     """Run every stage not marked reuse, in order. Returns one row per stage for the report."""
-    from insertionctl.collect.runner import CollectSettings, collect
+    from insertionctl.collect.runner import CollectionInterrupted, CollectSettings, collect
     from insertionctl.evaluate.runner import evaluate
     from insertionctl.learn.trainer import Trainer
     from insertionctl.sim.cameras import CameraConfig
@@ -132,24 +159,22 @@ def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progre
         if s.status == "reuse":
             rows.append({"stage": s.name, "status": "reused", "seconds": 0.0})
             continue
-        # a re-run stage starts from scratch: its old journal belongs to other inputs
-        import shutil
-
-        if s.folder.exists():
-            # not from under a `collect`/`train`/`eval` another process runs into this folder
-            with folder_lock(s.folder):
-                shutil.rmtree(s.folder)
+        _prepare_folder(s)
         extra: dict = {}
         if s.name.split(":")[0] == "collect":
             cs = CollectSettings(s.settings["iterations"], s.settings["unlabeled"], s.settings["seed"],
                                  recipe.collect.workers, SimConfig(cameras=CameraConfig(**s.settings["camera"], size=s.settings["image_size"],
                                                                  supersample=s.settings["supersample"])))
             with progress_factory(f"collect {s.spec.name}", None) as (bar, job):
-                summary = collect(s.spec, s.folder, cs, on_start=lambda todo, total: bar.update(job, total=todo),
-                                  on_progress=lambda *a: bar.advance(job))
+                try:
+                    summary = collect(s.spec, s.folder, cs, on_start=lambda todo, total: bar.update(job, total=todo),
+                                      on_progress=lambda *a: bar.advance(job))
+                except CollectionInterrupted:
+                    raise KeyboardInterrupt from None  # its shards are kept; the next run resumes them
             extra = {"samples": summary.samples, "unstable": summary.unstable}
         elif s.name == "train":
             trainer = Trainer(recipe, [by[n].folder / "dataset.h5" for n in s.needs], s.folder)
+            trainer.resume()
             with progress_factory(f"train {'+'.join(s.settings['tasks'])}", recipe.train.steps) as (bar, job):
                 result = trainer.fit(lambda row: bar.update(job, completed=row["step"]))
             extra = {"validation": result.validation}

@@ -70,6 +70,12 @@ def _kill(proc: subprocess.Popen) -> None:
 def kill_when(cmd: list[str], ready, what: str, cwd: Path, timeout: float = TIMEOUT) -> None:
     """Start `cmd`, wait until `ready()` (a check of the filesystem) is true, then SIGKILL it.
     Fails if the command ends before that (it must be killed mid-work) or `timeout` passes."""
+    signal_when(cmd, ready, what, cwd, signal.SIGKILL, timeout)
+
+
+def signal_when(cmd: list[str], ready, what: str, cwd: Path, sig: int, timeout: float = TIMEOUT) -> str:
+    """As `kill_when`, sending `sig` to the command's whole process group, as a terminal's
+    Ctrl-C does (SIGINT reaches the workers too). Returns the command's output."""
     log = cwd / f"killed_{time.monotonic_ns()}.log"
     with open(log, "w") as out:
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=cwd, start_new_session=True)
@@ -81,11 +87,17 @@ def kill_when(cmd: list[str], ready, what: str, cwd: Path, timeout: float = TIME
                 if time.monotonic() > deadline:
                     pytest.fail(f"{cmd[3]}: {what} did not happen within {timeout} s")
                 time.sleep(0.01)
+            if sig != signal.SIGKILL:
+                os.killpg(proc.pid, sig)
+                proc.wait(timeout=TIMEOUT)
         finally:
             _kill(proc)
+    if sig != signal.SIGKILL:
+        return log.read_text()
     # not 0: the command was still working when it was killed (one that had already finished
     # would make this test prove nothing)
     assert proc.returncode == -signal.SIGKILL, f"{cmd[3]} finished before it was killed:\n{log.read_text()[-2000:]}"
+    return log.read_text()
 
 
 def _same(a, b) -> bool:
@@ -284,3 +296,67 @@ def test_train_sigkilled_then_resumed_equals_a_clean_run(dataset, recipes, tmp_p
     assert ca["model"].keys() == cb["model"].keys()
     far = [k for k in ca["model"] if not torch.allclose(ca["model"][k].double(), cb["model"][k].double(), atol=1e-6)]
     assert far == []
+
+
+# ------------------------------------------------------------------ `run`, interrupted in each stage
+RUN_RESUME = """\
+name: run_resume
+train: {image_size: 32, batch_size: 8, steps: 8, eval_every: 2, threads: 1, device: cpu}
+collect: {iterations: 8, unlabeled: 6, workers: 2, image_size: 32}
+eval: {policies: [oracle], trials: 1, record: 0}
+"""
+
+
+def _columns(path: Path) -> dict:
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return {k: f["samples"][k][...] for k in f["samples"]}
+
+
+@pytest.mark.slow
+def test_run_interrupted_in_collect_then_in_train_resumes_to_a_clean_run(tmp_path):
+    """Ctrl-C in `run` prints one line and exits 130; the next `run` keeps every finished shard
+    and the saved checkpoint, and ends with the dataset and the weights a clean run makes."""
+    import numpy as np
+    import torch
+
+    from insertionctl.learn.checkpoint import load_checkpoint
+
+    recipe = tmp_path / "r.yaml"
+    recipe.write_text(RUN_RESUME)
+    root = Path(__file__).resolve().parents[1]
+
+    def cmd(out):
+        return CLI + ["run", "--task", "square_peg", "--recipe", str(recipe), "--out", str(out)]
+
+    a, b = tmp_path / "A", tmp_path / "B"
+    clean = _run(cmd(a), root)
+    assert clean.returncode == EXIT_OK, clean.stderr[-2000:]
+    shards = b / "collect" / "shards"
+    # Ctrl-C while collecting
+    text = signal_when(cmd(b), lambda: len(list(shards.glob("labeled_*.npz"))) >= 2, "two shards", root, signal.SIGINT)
+    lines = [line for line in text.splitlines() if line.strip() and not line.startswith(("┏", "┃", "┡", "│", "└"))]
+    assert lines[-1].startswith("interrupted") and "Traceback" not in text, text[-2000:]
+    kept = {p.name: p.stat().st_mtime_ns for p in shards.glob("*.npz")}
+    assert len(kept) >= 2 and not (b / "collect" / "stage.json").exists()
+    # Ctrl-C while training, after its first checkpoint: the collect stage resumed, not redone
+    text = signal_when(cmd(b), lambda: (b / "train" / "checkpoint.pt").exists(), "a checkpoint", root, signal.SIGINT)
+    assert "Traceback" not in text, text[-2000:]
+    assert {p: t for p, t in ((p.name, p.stat().st_mtime_ns) for p in shards.glob("*.npz")) if p in kept} == kept
+    assert (b / "collect" / "stage.json").exists() and not (b / "train" / "stage.json").exists()
+    step = load_checkpoint(b / "train")["step"]
+    assert 2 <= step < 8
+    # the plan says what it will do, then the run finishes
+    dry = _run(cmd(b) + ["--dry-run"], root)
+    status = {line.split("│")[1].strip(): line.split("│")[2].strip() for line in dry.stdout.splitlines()
+              if line.startswith("│")}
+    assert status == {"collect": "reuse", "train": "resume", "eval:oracle": "run"}, dry.stdout
+    done = _run(cmd(b), root)
+    assert done.returncode == EXIT_OK, done.stderr[-2000:]
+    ca, cb = _columns(a / "collect" / "dataset.h5"), _columns(b / "collect" / "dataset.h5")
+    assert ca.keys() == cb.keys() and all(np.array_equal(ca[k], cb[k], equal_nan=True) for k in ca)
+    wa, wb = load_checkpoint(a / "train"), load_checkpoint(b / "train")
+    assert wa["step"] == wb["step"] == 8
+    assert [k for k in wa["model"] if not torch.allclose(wa["model"][k].double(), wb["model"][k].double(), atol=1e-6)] == []
+    assert json.loads((b / "eval" / "oracle" / "summary.json").read_text())["successes"] == 1

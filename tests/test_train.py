@@ -197,8 +197,8 @@ def test_fine_tuning_trains_the_pretrained_network_on_the_new_task(trained_squar
     recipe = _recipe(steps=steps, eval_every=steps, lr=2e-4, warmup_steps=0)
     tuned = Trainer(recipe, [ac_2pin_dataset], tmp_path / "tuned", init=base_ck)
     # it starts from the pretrained weights (both encoders) and keeps their normalisation
-    start = {k: v.clone() for k, v in tuned.model.state_dict().items()}
-    assert all(torch.equal(start[k], base["model"][k]) for k in base["model"])
+    assert all(torch.equal(v, base["model"][k]) for k, v in tuned.model.state_dict().items())
+    start = {k: v.detach().clone() for k, v in tuned.model.named_parameters()}
     assert np.allclose(tuned.data.norm.std, base["normalization"]["std"])
     assert np.allclose(tuned.data.norm.mean, base["normalization"]["mean"])
     # with a fresh optimiser and schedule: no moments, step 0, the warm-up's first learning rate
@@ -209,8 +209,9 @@ def test_fine_tuning_trains_the_pretrained_network_on_the_new_task(trained_squar
     result = tuned.fit()
     assert result.steps == steps and tuned.history[0]["step"] == 1
     assert tuned.history[0]["lr"] > 0.99 * 2e-4  # the cosine schedule from its top, not from the base's end
-    # the weights moved from the start, and the error on the new task fell
-    moved = [k for k, v in tuned.model.state_dict().items() if v.is_floating_point() and not torch.allclose(v, start[k])]
+    # the weights (not only BatchNorm's statistics, which recalibration re-estimates) moved
+    # from the start, and the error on the new task fell
+    moved = [k for k, v in tuned.model.named_parameters() if not torch.allclose(v, start[k])]
     assert len(moved) > 20
     after = result.validation
     assert _xy_error(after) < 0.6 * _xy_error(before), (before["delta"], after["delta"])
