@@ -173,9 +173,10 @@ def make_plug(pins, clearance=0.3 * MM):
 
 def test_plug_parts_exact_pins_and_body():
     c = 0.3 * MM
-    rect = Pin(PROFILES["rectangle"], (-8 * MM, 0.0), 0.1, 18 * MM)
-    circ = Pin(PROFILES["circle"], (8 * MM, 0.0), 0.0, 18 * MM)
-    half = Pin(PROFILES["half_circle"], (0.0, 6 * MM), 0.5, 18 * MM)
+    # pins derived from their holes: the hole's profile, inset by the clearance
+    rect = Pin(PROFILES["rectangle"], (-8 * MM, 0.0), 0.1, 18 * MM, inset=c)
+    circ = Pin(PROFILES["circle"], (8 * MM, 0.0), 0.0, 18 * MM, inset=c)
+    half = Pin(PROFILES["half_circle"], (0.0, 6 * MM), 0.5, 18 * MM, inset=c)
     plug = make_plug([rect, circ, half], c)
     box, cyl, prism, body = plug_parts(plug)
     assert isinstance(box, Box) and box.half_extents == pytest.approx((5 * MM - c, 3 * MM - c, 9 * MM))
@@ -192,7 +193,7 @@ def test_plug_parts_exact_pins_and_body():
 
 def test_rounded_pins_are_one_prism_of_the_inset_outline():
     for kind in ("stadium", "rounded_rectangle", "circle"):
-        pin = Pin(PROFILES[kind], (1 * MM, -2 * MM), 0.3, 10 * MM)
+        pin = Pin(PROFILES[kind], (1 * MM, -2 * MM), 0.3, 10 * MM, inset=0.3 * MM)
         parts = plug_parts(make_plug([pin], 0.3 * MM))
         assert len(parts) == 2 and isinstance(parts[0], Prism)
         np.testing.assert_allclose(parts[0].footprint(), transform(pin_outline(pin.profile, 0.3 * MM), pin.offset, pin.yaw), atol=1e-15)
@@ -228,3 +229,24 @@ def test_hole_at_the_board_edge():
     assert sum(p.volume for p in parts) == pytest.approx(board_volume(BOARD) - polygon_area(outline) * 10 * MM, rel=1e-9)
     assert_disjoint(parts)
     assert_inside_board(parts, BOARD)
+
+
+def test_explicit_pins_are_built_as_declared(write_task):
+    """Pins the task file gives are the plug's real size: the clearance is already between them
+    and their holes, and must not be taken off them a second time (it was, doubling the gap)."""
+    from conftest import BASE
+
+    from insertionctl.spec import load_task
+
+    text = BASE.replace("plug:\n  clearance_mm: 0.5\n",
+                        "plug:\n  clearance_mm: 0.5\n  pins:\n    - profile: {kind: rectangle, width_mm: 9, height_mm: 5}\n")
+    spec = load_task(write_task(text))
+    pin = plug_parts(spec.plug)[0]
+    assert isinstance(pin, Box) and pin.half_extents[:2] == pytest.approx((4.5 * MM, 2.5 * MM))
+    (outline,) = plug_pin_outlines(spec.plug)
+    hole = spec.socket.holes[0]
+    gap = gap_per_side(outline, transform(hole_outline(hole.profile), hole.offset, hole.yaw))
+    assert np.allclose(gap, 0.5 * MM, atol=1e-9)
+    # and the derived pin of the same task (no `pins:`) is the hole less the clearance: the same part
+    derived = plug_parts(load_task(write_task(BASE.replace("name: t", "name: derived"), "derived")).plug)[0]
+    assert derived.half_extents == pytest.approx(pin.half_extents)

@@ -1,4 +1,5 @@
-"""The plug as collision parts: pins inset from their hole profiles by the clearance, and a body.
+"""The plug as collision parts: each pin's profile inset by its `inset` (the clearance for pins
+derived from their holes, 0 for pins the task file gives), and a body.
 
 Plug frame (metres, radians): origin at the pin tips on the plug axis, z up along the pins.
 The longest pin's tip is at z = 0 and every pin ends at its root z = L (L = longest pin
@@ -23,18 +24,19 @@ def _root(plug: Plug) -> float:
     return max(pin.length for pin in plug.pins)
 
 
-def pin_parts(pin: Pin, clearance: float, z_low: float, z_high: float) -> list[Part]:
-    """Collision parts of one pin spanning [z_low, z_high] (m) in the plug frame: a Box for a
-    rectangle, otherwise one convex Prism of the inset outline. Rounded pins are not built from
+def pin_parts(pin: Pin, inset: float, z_low: float, z_high: float) -> list[Part]:
+    """Collision parts of one pin spanning [z_low, z_high] (m) in the plug frame, its profile
+    shrunk by `inset` on every side: a Box for a rectangle, otherwise one convex Prism of the
+    inset outline. Rounded pins are not built from
     boxes plus cylinders: Bullet's cylinder-versus-convex-mesh distance was off by 0.1-0.7 mm
     (measured), far more than the polygon's facet error."""
     if pin.profile.kind == "rectangle":
-        w, h, c = pin.profile.width, pin.profile.height, clearance
+        w, h, c = pin.profile.width, pin.profile.height, inset
         if min(w, h) / 2.0 - c <= _MIN_SIZE:
             raise ValueError(f"clearance {c} m leaves nothing of a {w} x {h} m pin")
         centre = (*map(float, transform([(0.0, 0.0)], pin.offset, pin.yaw)[0]), (z_high + z_low) / 2.0)
         return [Box((w / 2.0 - c, h / 2.0 - c, (z_high - z_low) / 2.0), centre, pin.yaw)]
-    verts = transform(pin_outline(pin.profile, clearance), (0.0, 0.0), pin.yaw)
+    verts = transform(pin_outline(pin.profile, inset), (0.0, 0.0), pin.yaw)
     return [Prism(tuple(map(tuple, verts)), (z_high - z_low) / 2.0, (*pin.offset, (z_high + z_low) / 2.0))]
 
 
@@ -43,7 +45,8 @@ def plug_parts(plug: Plug) -> list[Part]:
     root = _root(plug)
     parts: list[Part] = []
     for pin in plug.pins:
-        parts += pin_parts(pin, plug.clearance, root - pin.length, root)
+        # derived pins carry the clearance as their inset; explicit ones are built as declared
+        parts += pin_parts(pin, pin.inset, root - pin.length, root)
     bx, by, bz = plug.body_size
     parts.append(Box((bx / 2.0, by / 2.0, bz / 2.0), (0.0, 0.0, root + bz / 2.0), 0.0))
     return parts
@@ -51,4 +54,4 @@ def plug_parts(plug: Plug) -> list[Part]:
 
 def plug_pin_outlines(plug: Plug) -> list[np.ndarray]:
     """Per pin, its (N, 2) cross-section polygon (m) in the plug frame, for gap checks."""
-    return [transform(pin_outline(pin.profile, plug.clearance), pin.offset, pin.yaw) for pin in plug.pins]
+    return [transform(pin_outline(pin.profile, pin.inset), pin.offset, pin.yaw) for pin in plug.pins]
