@@ -206,6 +206,8 @@ def test_dataset_contents(spec, clean):
 def test_two_workers_give_the_same_dataset(spec, clean, tmp_path):
     summary = collect(spec, tmp_path, _settings(workers=2))
     _assert_same(clean.path, summary.path)
+    # the same bytes, not only the same samples: the file carries nothing of when or how it ran
+    assert summary.path.read_bytes() == clean.path.read_bytes()
 
 
 def test_rerun_is_up_to_date_and_more_iterations_reuse_shards(spec, clean, tmp_path):

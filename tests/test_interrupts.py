@@ -73,10 +73,12 @@ def kill_when(cmd: list[str], ready, what: str, cwd: Path, timeout: float = TIME
     signal_when(cmd, ready, what, cwd, signal.SIGKILL, timeout)
 
 
-def signal_when(cmd: list[str], ready, what: str, cwd: Path, sig: int, timeout: float = TIMEOUT) -> str:
+def signal_when(cmd: list[str], ready, what: str, cwd: Path, sig: int, timeout: float = TIMEOUT,
+                logs: Path | None = None) -> str:
     """As `kill_when`, sending `sig` to the command's whole process group, as a terminal's
-    Ctrl-C does (SIGINT reaches the workers too). Returns the command's output."""
-    log = cwd / f"killed_{time.monotonic_ns()}.log"
+    Ctrl-C does (SIGINT reaches the workers too). Returns the command's output, which is
+    logged in `logs` (default `cwd`)."""
+    log = (logs or cwd) / f"killed_{time.monotonic_ns()}.log"
     with open(log, "w") as out:
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=cwd, start_new_session=True)
         try:
@@ -335,13 +337,15 @@ def test_run_interrupted_in_collect_then_in_train_resumes_to_a_clean_run(tmp_pat
     assert clean.returncode == EXIT_OK, clean.stderr[-2000:]
     shards = b / "collect" / "shards"
     # Ctrl-C while collecting
-    text = signal_when(cmd(b), lambda: len(list(shards.glob("labeled_*.npz"))) >= 2, "two shards", root, signal.SIGINT)
+    text = signal_when(cmd(b), lambda: len(list(shards.glob("labeled_*.npz"))) >= 2, "two shards", root, signal.SIGINT,
+                       logs=tmp_path)
     lines = [line for line in text.splitlines() if line.strip() and not line.startswith(("┏", "┃", "┡", "│", "└"))]
     assert lines[-1].startswith("interrupted") and "Traceback" not in text, text[-2000:]
     kept = {p.name: p.stat().st_mtime_ns for p in shards.glob("*.npz")}
     assert len(kept) >= 2 and not (b / "collect" / "stage.json").exists()
     # Ctrl-C while training, after its first checkpoint: the collect stage resumed, not redone
-    text = signal_when(cmd(b), lambda: (b / "train" / "checkpoint.pt").exists(), "a checkpoint", root, signal.SIGINT)
+    text = signal_when(cmd(b), lambda: (b / "train" / "checkpoint.pt").exists(), "a checkpoint", root, signal.SIGINT,
+                       logs=tmp_path)
     assert "Traceback" not in text, text[-2000:]
     assert {p: t for p, t in ((p.name, p.stat().st_mtime_ns) for p in shards.glob("*.npz")) if p in kept} == kept
     assert (b / "collect" / "stage.json").exists() and not (b / "train" / "stage.json").exists()

@@ -145,6 +145,19 @@ def test_device_auto_follows_cuda():
     assert pick_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
 
 
+def test_training_twice_gives_the_same_weights(dataset, tmp_path):
+    """Same recipe, data and thread count on CPU: bit-identical weights and losses. (Another
+    thread count sums in another order, so its weights differ in the last bits and then drift.)"""
+    runs = []
+    for name in ("a", "b"):
+        tr = Trainer(_recipe(steps=3, eval_every=3, threads=1), [dataset], tmp_path / name)
+        tr.fit()
+        runs.append((tr.model.state_dict(), [r["total"] for r in tr.history]))
+    (wa, la), (wb, lb) = runs
+    assert la == lb
+    assert [k for k in wa if not torch.equal(wa[k], wb[k])] == []
+
+
 # ------------------------------------------------------------------ checkpoints
 def test_interrupted_training_resumes_to_the_same_weights(dataset, tmp_path):
     clean = Trainer(_recipe(), [dataset], tmp_path / "clean")

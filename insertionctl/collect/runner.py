@@ -188,7 +188,7 @@ def _assemble(spec: TaskSpec, settings: CollectSettings, out: Path, folder: Path
         "unstable_json": canonical_json(unstable),
         "discarded": discarded,
         "complete": bool(complete),
-        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        # no creation time: the same command and seed give the same bytes (the file system dates it)
     }
     path = out / "dataset.h5"
     write_dataset(path, records, attrs, goal)
