@@ -7,6 +7,8 @@ status 2, never as a traceback.
 from __future__ import annotations
 
 import json
+import math
+from typing import NoReturn
 
 import numpy as np
 from pathlib import Path
@@ -14,7 +16,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
-from insertionctl.files import FolderBusy, folder_lock
+from insertionctl.files import BadInput, FolderBusy, check_out_file, check_out_folder, folder_lock
 from insertionctl.spec import SpecError, TaskSpec, list_tasks, load_task, resolve_task
 from insertionctl.spec.schema import json_schema
 from insertionctl.units import to_mm
@@ -38,6 +40,30 @@ err = Console(stderr=True, soft_wrap=True, markup=False, highlight=False)
 def _print_problems(error: SpecError) -> None:
     for problem in error.problems:
         err.print(str(problem), style="red")
+
+
+def _bad(message: str) -> NoReturn:
+    """Bad input: its one line on stderr, exit 2 (before anything is written)."""
+    err.print(message, style="red")
+    raise typer.Exit(EXIT_SPEC)
+
+
+def _check(fn, *args) -> None:
+    """Run a `files.check_*` (or any check raising BadInput); on BadInput print it and exit 2."""
+    try:
+        fn(*args)
+    except BadInput as e:
+        _bad(str(e))
+
+
+def _check_seed(seed: int, option: str = "--seed") -> None:
+    if seed < 0:
+        _bad(f"{option}: must be 0 or more (got {seed})")
+
+
+def _check_finite(value: float, option: str) -> None:
+    if not math.isfinite(value):
+        _bad(f"{option}: must be a finite number (got {value})")
 
 
 def _load_or_exit(task: str) -> TaskSpec:
@@ -82,12 +108,17 @@ def validate(paths: list[str] = typer.Argument(..., metavar="PATH...", help="Tas
 
 @app.command()
 def schema(output: Path = typer.Option(None, "--out", help="Write the schema to this file instead of stdout.")) -> None:
-    """Print the JSON schema of a task file (for editor completion and checking)."""
+    """Print the JSON schema of a task file (for editor completion and checking).
+    `--out` creates its folder if missing, as every other --out does."""
+    from insertionctl.files import write_atomic
+
+    if output is not None:
+        _check(check_out_file, output)
     text = json.dumps(json_schema(), indent=2)
     if output is None:
         print(text)
     else:
-        output.write_text(text + "\n", encoding="utf-8")
+        write_atomic(output, (text + "\n").encode("utf-8"))
         out.print(f"wrote {output}")
 
 
@@ -115,8 +146,9 @@ def _camera_config(image_size: int, fov_deg: float, supersample: int = DEFAULT_S
     from insertionctl.sim.cameras import CameraConfig
 
     if image_size < 16 or image_size > 1024:
-        err.print(f"--image-size: must be between 16 and 1024 px (got {image_size})", style="red")
-        raise typer.Exit(EXIT_SPEC)
+        _bad(f"--image-size: must be between 16 and 1024 px (got {image_size})")
+    if not (math.isfinite(fov_deg) and 0 < fov_deg < 180):
+        _bad(f"--fov-deg: must be a number between 0 and 180 deg (got {fov_deg})")
     return CameraConfig(size=image_size, fov_deg=fov_deg, supersample=supersample)
 
 
@@ -132,13 +164,18 @@ def oracle(
     """Insert with the true hole and plug pose known: the physics check of a task."""
     from rich.progress import Progress
 
-    from insertionctl.evaluate.report import summarize_trials
+    from insertionctl.evaluate.report import num, summarize_trials
     from insertionctl.files import write_json, write_jsonl, write_png
     from insertionctl.policy.oracle import run_oracle
     from insertionctl.sim.cell import SimCell, SimConfig
 
+    _check_seed(seed)
+    _check_finite(offset_mm, "--offset-mm")
+    if out_dir is not None:
+        _check(check_out_folder, out_dir)
+    cameras = _camera_config(image_size, DEFAULT_FOV_DEG)
     spec = _load_or_exit(task)
-    cfg = SimConfig(cameras=_camera_config(image_size, DEFAULT_FOV_DEG))
+    cfg = SimConfig(cameras=cameras)
     with SimCell(spec, cfg, cameras=out_dir is not None) as cell:
         with Progress(console=err, transient=True) as bar:
             job = bar.add_task(f"oracle {spec.name}", total=trials)
@@ -159,8 +196,8 @@ def oracle(
     out.print(
         f"{spec.name}: oracle {summary['successes']}/{summary['trials']} inserted "
         f"({100 * summary['success_rate']:.1f}%, 95% CI {100 * lo:.1f}-{100 * hi:.1f}%), "
-        f"mean time {summary['time_mean_s']:.2f} s, peak force mean {summary['peak_force_mean_n']:.1f} N "
-        f"max {summary['peak_force_max_n']:.1f} N, sim errors {summary['errors']}"
+        f"mean time {num(summary['time_mean_s'])} s, peak force mean {num(summary['peak_force_mean_n'], '.1f')} N "
+        f"max {num(summary['peak_force_max_n'], '.1f')} N, sim errors {summary['errors']}"
     )
     if out_dir is not None:
         out.print(f"wrote {out_dir}/trials.jsonl, summary.json, approach.png, last_trial_end.png")
@@ -177,8 +214,10 @@ def show(
     from insertionctl.sim.cell import SimCell, SimConfig
     from insertionctl.sim.snapshots import show_task
 
+    _check(check_out_folder, out_dir)
+    cameras = _camera_config(image_size, fov_deg)
     spec = _load_or_exit(task)
-    with SimCell(spec, SimConfig(cameras=_camera_config(image_size, fov_deg))) as cell:
+    with SimCell(spec, SimConfig(cameras=cameras)) as cell:
         paths = show_task(cell, out_dir)
     for p in paths:
         out.print(f"wrote {p}")
@@ -225,12 +264,15 @@ def collect(
     from insertionctl.collect.shards import ShardError
     from insertionctl.sim.cell import SimConfig
 
+    _check_seed(seed)
+    cameras = _camera_config(image_size, DEFAULT_FOV_DEG, supersample)
     spec = _load_or_exit(task)
     out_dir = out_dir or Path("runs") / spec.name / "collect"
+    _check(check_out_folder, out_dir)
     settings = CollectSettings(
         iterations=iterations or spec.collection.iterations,
         unlabeled=spec.collection.unlabeled if unlabeled is None else unlabeled,
-        seed=seed, workers=workers, sim=SimConfig(cameras=_camera_config(image_size, DEFAULT_FOV_DEG, supersample)))
+        seed=seed, workers=workers, sim=SimConfig(cameras=cameras))
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                   TextColumn("{task.fields[note]}"), console=err, transient=True) as bar:
         job = None
@@ -269,11 +311,16 @@ def collect(
 def dataset_info(path: Path = typer.Argument(..., help="dataset.h5 or the folder holding it."),
                  as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table.")) -> None:
     """Counts by kind, label statistics per axis, provenance."""
+    from insertionctl.collect.dataset import DatasetError
     from insertionctl.collect.inspect import info
+    from insertionctl.files import dumps_json
 
-    d = info(_open_dataset_or_exit(path))
+    try:
+        d = info(_open_dataset_or_exit(path))
+    except DatasetError as e:
+        _bad(str(e))
     if as_json:
-        print(json.dumps(d, indent=2))
+        print(dumps_json(d, indent=2))  # strict JSON: a statistic without samples is null
         return
     c = d["counts"]
     out.print(f"{d['path']}: task {d['task']} (spec {d['spec_hash']}), seed {d['seed']}, "
@@ -293,14 +340,16 @@ def dataset_show(path: Path = typer.Argument(..., help="dataset.h5 or the folder
                  count: int = typer.Option(16, "--count", min=1, max=256, help="Samples on the sheet."),
                  seed: int = typer.Option(0, "--seed", help="Which samples (random pick).")) -> None:
     """A contact sheet of stereo pairs with their labels."""
+    from insertionctl.collect.dataset import DatasetError
     from insertionctl.collect.inspect import contact_sheet
 
+    _check_seed(seed)
+    _check(check_out_file, out_file)
     ds = _open_dataset_or_exit(path)
     try:
         written = contact_sheet(ds, out_file, count=count, seed=seed)
-    except ValueError as e:
-        err.print(str(e), style="red")
-        raise typer.Exit(EXIT_SPEC) from None
+    except DatasetError as e:
+        _bad(str(e))
     out.print(f"wrote {written}")
 
 
@@ -348,25 +397,28 @@ def train(
     if len(paths) != len(specs):
         err.print(f"--dataset: {len(paths)} given for {len(specs)} tasks", style="red")
         raise typer.Exit(EXIT_SPEC)
+    out_dir = out_dir or Path("runs") / "+".join(s.name for s in specs) / "train"
+    _check(check_out_folder, out_dir)
+    _check_device(device, r)
+    labeled = 0
     for s, p in zip(specs, paths):
         ds = _open_dataset_or_exit(p) if (p.exists() or p.parent.exists()) else None
         if ds is None:
-            err.print(f"{p}: no dataset; run `insertionctl collect --task {s.name}` first", style="red")
-            raise typer.Exit(EXIT_SPEC)
+            _bad(f"{p}: no dataset; run `insertionctl collect --task {s.name}` first")
         if ds.attrs.get("task") != s.name:
-            err.print(f"{ds.path}: holds task {ds.attrs.get('task')!r}, not {s.name!r}", style="red")
-            raise typer.Exit(EXIT_SPEC)
+            _bad(f"{ds.path}: holds task {ds.attrs.get('task')!r}, not {s.name!r}")
+        labeled += _check_training_data(ds)
+    if labeled < 2:
+        _bad(f"{paths[0]}: fewer than 2 labeled training samples; collect more iterations")
     if steps:
         r = dataclasses.replace(r, train=dataclasses.replace(r.train, steps=steps))
-    out_dir = out_dir or Path("runs") / "+".join(s.name for s in specs) / "train"
     try:
         trainer = Trainer(r, [ds_path for ds_path in paths], out_dir, device, init)
         # --restart does not delete the old checkpoint: the first save, under the folder's
         # lock, replaces it, so a refused second process destroys nothing
         resumed = 0 if restart else trainer.resume()
-    except (CheckpointError, DatasetError, ValueError) as e:
-        err.print(str(e), style="red")
-        raise typer.Exit(EXIT_SPEC) from None
+    except (CheckpointError, DatasetError, BadInput) as e:  # anything else is a bug: its traceback, exit 1
+        _bad(str(e))
     t0 = trainer.step
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                   TextColumn("{task.fields[losses]}"), console=err, transient=True) as bar:
@@ -392,6 +444,37 @@ def train(
     out.print(f"wrote {out_dir}/checkpoint.pt, losses.csv, losses.png, validation.json, validation.md")
 
 
+def _check_device(device: str | None, recipe) -> None:
+    """The torch device, before any work (the trainer's own check is a plain ValueError)."""
+    import torch
+
+    name = device or recipe.train.device
+    where = "--device" if device else f"recipe {recipe.name}: train.device"
+    if name == "auto":
+        return
+    try:
+        kind = torch.device(name).type
+    except RuntimeError:
+        _bad(f"{where}: {name!r} is not a torch device (auto, cpu or cuda)")
+    if kind == "cuda" and not torch.cuda.is_available():
+        _bad(f"{where}: {name} requested but torch sees no CUDA device")
+
+
+def _check_training_data(ds) -> int:
+    """Read a dataset through once (a damaged chunk is refused now, not at some step of the
+    training) and check it has its goal observation; returns its labeled sample count."""
+    from insertionctl.collect.dataset import DatasetError
+    from insertionctl.collect.targets import KINDS
+
+    try:
+        ds.verify()
+        if ds.goal() is None:
+            _bad(f"{ds.path}: dataset has no /goal observation; collect it again")
+        return int(np.sum(ds.column("kind") != KINDS.index("unlabeled"))) if ds.size else 0
+    except DatasetError as e:
+        _bad(str(e))
+
+
 @app.command("eval")
 def eval_cmd(
     task: str = typer.Option(..., "--task", help="Task name (tasks/NAME.yaml) or path."),
@@ -413,20 +496,27 @@ def eval_cmd(
     some trials (Ctrl-C keeps the finished ones)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from insertionctl.evaluate.runner import LEARNED, POLICIES, evaluate
+    from insertionctl.evaluate.runner import LEARNED, POLICIES, prepare
     from insertionctl.learn.checkpoint import CheckpointError
 
+    _check_seed(seed)
+    if out_dir is not None:
+        _check(check_out_folder, out_dir)
     spec = _load_or_exit(task)
     policy = policy or spec.execution.policy
     if policy not in POLICIES:
-        err.print(f"--policy: unknown policy {policy!r} (choose from {', '.join(POLICIES)})", style="red")
-        raise typer.Exit(EXIT_SPEC)
+        _bad(f"--policy: unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
     trials = trials or spec.evaluation.trials
     if policy in LEARNED and checkpoint is None:
         checkpoint = Path("runs") / spec.name / "train" / "checkpoint.pt"
     if policy not in LEARNED:
         checkpoint = None
     out_dir = out_dir or Path("runs") / spec.name / "eval" / policy
+    try:  # every check (and loading the network) before the folder, its lock or the progress bar
+        evaluation = prepare(spec, policy, trials, seed, out_dir, checkpoint, record, regrasp,
+                             insert_only=insert_only, grasp=grasp)
+    except (CheckpointError, BadInput) as e:  # anything else is a bug: its traceback, exit 1
+        _bad(str(e))
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                   TextColumn("{task.fields[note]}"), console=err, transient=True) as bar:
         job = bar.add_task(f"eval {spec.name} {policy}", total=trials, note="")
@@ -439,9 +529,8 @@ def eval_cmd(
             bar.update(job, advance=1, note=f"{ok['s']}/{ok['n']} {word}")
 
         try:
-            s = evaluate(spec, policy, trials, seed, out_dir, checkpoint, record, regrasp, progress,
-                         insert_only=insert_only, grasp=grasp)
-        except (CheckpointError, ValueError) as e:
+            s = evaluation.run(progress)
+        except BadInput as e:  # what the folder held changed since prepare() looked
             err.print(str(e), style="red")
             raise typer.Exit(EXIT_SPEC) from None
         except FolderBusy as e:
@@ -457,13 +546,14 @@ def eval_cmd(
 
 def _print_summary(s: dict, word: str) -> None:
     """One line per eval summary, and the per-step table of a multi-step run."""
-    lo, hi = s["success_ci95"]
-    out.print(f"{s['task']} {s['policy']}: {s['successes']}/{s['trials']} {word} ({100 * s['success_rate']:.1f}%, "
-              f"95% CI {100 * lo:.1f}-{100 * hi:.1f}%), mean time {s['time_mean_s']:.2f} s, "
-              f"peak force mean {s['peak_force_mean_n']:.1f} N max {s['peak_force_max_n']:.1f} N, sim errors {s['errors']}")
-    if "steps" in s:
-        from insertionctl.evaluate.report import steps_table
+    from insertionctl.evaluate.report import num, steps_table
 
+    lo, hi = s["success_ci95"]  # a summary read back from its file has null where it had NaN
+    out.print(f"{s['task']} {s['policy']}: {s['successes']}/{s['trials']} {word} ({100 * s['success_rate']:.1f}%, "
+              f"95% CI {100 * lo:.1f}-{100 * hi:.1f}%), mean time {num(s['time_mean_s'])} s, "
+              f"peak force mean {num(s['peak_force_mean_n'], '.1f')} N max {num(s['peak_force_max_n'], '.1f')} N, "
+              f"sim errors {s['errors']}")
+    if "steps" in s:
         out.print(steps_table(s["steps"]).rstrip())
 
 
@@ -476,11 +566,11 @@ def report(
     from insertionctl.evaluate.report import load_runs, markdown_table, plot_runs
     from insertionctl.files import write_atomic
 
+    _check(check_out_folder, out_dir)
     try:
         summaries = load_runs(runs)
-    except (FileNotFoundError, ValueError) as e:
-        err.print(str(e), style="red")
-        raise typer.Exit(EXIT_SPEC) from None
+    except (FileNotFoundError, BadInput) as e:
+        _bad(str(e))
     table = markdown_table(summaries)
     write_atomic(out_dir / "report.md", table.encode())
     plot_runs(summaries, out_dir / "report.png")
@@ -503,6 +593,9 @@ def run(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
+    from insertionctl.collect.dataset import DatasetError
+    from insertionctl.collect.shards import ShardError
+    from insertionctl.learn.checkpoint import CheckpointError
     from insertionctl.pipeline import execute, plan
 
     given = path or task
@@ -520,7 +613,7 @@ def run(
     forced = set(force or [])
     try:
         stages = plan(spec, r, run_dir, forced)
-    except (ValueError, SpecError) as e:
+    except (BadInput, SpecError) as e:
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_SPEC) from None
     t = Table(title=f"plan: {spec.name} with recipe {r.name} in {run_dir}")
@@ -544,6 +637,9 @@ def run(
     except FolderBusy as e:
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_BUSY) from None
+    except (BadInput, CheckpointError, DatasetError, ShardError) as e:  # what a stage finds wrong in its inputs
+        err.print(str(e), style="red")
+        raise typer.Exit(EXIT_SPEC) from None
     except KeyboardInterrupt:
         err.print("interrupted: finished stages are kept; re-run the same command to continue", style="yellow")
         raise typer.Exit(EXIT_INTERRUPTED) from None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -13,6 +14,50 @@ LOCK_NAME = ".insertionctl.lock"
 
 class FolderBusy(RuntimeError):
     """Another process holds the folder's lock."""
+
+
+class BadInput(ValueError):
+    """A problem with what the user gave (an option, a setting, a folder's contents), not a bug:
+    the message is one line naming the file or option and the reason, and the CLI prints it
+    and exits 2. Any other exception is a bug and keeps its traceback. (A ValueError, so
+    callers that caught ValueError before still catch it.)"""
+
+
+def check_out_folder(path: Path, option: str = "--out") -> None:
+    """Refuse an output folder that cannot be one: an existing file, or one below a file.
+    Checked before any work, so a refused command has written nothing."""
+    path = Path(path)
+    for p in (path, *path.parents):
+        if p.exists():
+            if not p.is_dir():
+                raise BadInput(f"{path}: {option}: is a file, not a folder" if p == path else
+                               f"{path}: {option}: cannot be a folder, {p} is a file")
+            return
+
+
+def check_out_file(path: Path, option: str = "--out") -> None:
+    """Refuse an output file that is an existing folder, or lies below an existing file."""
+    path = Path(path)
+    if path.is_dir():
+        raise BadInput(f"{path}: {option}: is a folder, not a file")
+    check_out_folder(path.parent, option)
+
+
+def json_safe(obj):
+    """`obj` with every non-finite float (NaN, +-inf) as None, so it writes as strict JSON
+    (`null`; `NaN` is not JSON and strict parsers reject it). Tuples become lists."""
+    if isinstance(obj, float):  # numpy's float64 too
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
+
+
+def dumps_json(obj, **kwargs) -> str:
+    """Strict JSON: non-finite floats written as null (see `json_safe`)."""
+    return json.dumps(json_safe(obj), allow_nan=False, **kwargs)
 
 
 def artifact_file(path: Path, name: str) -> Path:
@@ -37,11 +82,13 @@ def write_atomic(path: Path, data: bytes) -> None:
 
 
 def write_json(path: Path, obj) -> None:
-    write_atomic(path, (json.dumps(obj, indent=2) + "\n").encode())
+    """Strict JSON (NaN and infinities as null), atomically."""
+    write_atomic(path, (dumps_json(obj, indent=2) + "\n").encode())
 
 
 def write_jsonl(path: Path, rows) -> None:
-    write_atomic(path, "".join(json.dumps(r) + "\n" for r in rows).encode())
+    """One strict JSON object per line (NaN and infinities as null), atomically."""
+    write_atomic(path, "".join(dumps_json(r) + "\n" for r in rows).encode())
 
 
 def write_png(path: Path, image) -> None:

@@ -18,7 +18,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from insertionctl.files import folder_lock, write_json
+from insertionctl.files import BadInput, folder_lock, write_json
 from insertionctl.learn.recipe import Recipe
 from insertionctl.spec.fingerprint import content_hash, scene_hash, spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
@@ -64,7 +64,7 @@ def training_tasks(spec: TaskSpec, recipe: Recipe) -> list[TaskSpec]:
     if recipe.hold_out:
         names = [n for n in names if n != spec.name]
         if not names:
-            raise ValueError(f"recipe {recipe.name}: hold_out leaves no task to train on")
+            raise BadInput(f"recipe {recipe.name}: hold_out leaves no task to train on")
     return [spec if n == spec.name else load_task(resolve_task(n)) for n in names]
 
 

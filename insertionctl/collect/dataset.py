@@ -19,6 +19,7 @@ Rows are ordered by family (labeled first), iteration, then time, whatever the w
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
@@ -90,26 +91,60 @@ def write_dataset(path: Path, records: list["IterationRecord"], attrs: dict, goa
         raise
 
 
+# root attributes the readers (dataset info, training, resume) cannot do without
+REQUIRED_ATTRS = ("task", "seed", "spec_hash", "cameras_json", "collection_json", "counts_json", "unstable_json")
+
+
 @dataclass
 class Dataset:
-    """An opened dataset file: root attributes parsed, columns read on demand."""
+    """An opened dataset file: root attributes parsed, columns read on demand. A column that
+    cannot be read back (a damaged compressed chunk) raises DatasetError naming it."""
 
     path: Path
     attrs: dict
     size: int
 
-    def column(self, name: str) -> np.ndarray:
+    @contextlib.contextmanager
+    def _reading(self, what: str):
+        """h5py's OSError while reading `what` (a chunk that does not decompress, a truncated
+        file) as a one-line DatasetError. A KeyError stays one: open_dataset has checked that
+        every column is there, so asking for another is a bug."""
         import h5py
 
-        with h5py.File(self.path, "r") as f:
-            return f["samples"][name][...] if self.size else np.zeros((0,))
+        try:
+            with h5py.File(self.path, "r") as f:
+                yield f
+        except OSError as exc:
+            raise DatasetError(f"{self.path}: {what} cannot be read, the file is damaged "
+                               f"({' '.join(str(exc).split())}); collect it again") from None
+
+    def column(self, name: str) -> np.ndarray:
+        if not self.size:
+            return np.zeros((0,))
+        with self._reading(f"/samples/{name}") as f:
+            return f["samples"][name][...]
+
+    def rows(self, name: str, picks: np.ndarray) -> np.ndarray:
+        """Rows `picks` (sorted, unique) of one column."""
+        with self._reading(f"/samples/{name}") as f:
+            return f["samples"][name][picks]
 
     def goal(self) -> dict[str, np.ndarray] | None:
         """The final-state record (`/goal`), or None for a dataset without one."""
-        import h5py
-
-        with h5py.File(self.path, "r") as f:
+        with self._reading("/goal") as f:
             return {k: v[...] for k, v in f["goal"].items()} if "goal" in f else None
+
+    def verify(self) -> None:
+        """Read every chunk of every column once (decompressing it), so a damaged file is
+        refused up front rather than partway through a run; DatasetError names the column."""
+        for group in ("samples", "goal"):
+            with self._reading(f"/{group}") as f:
+                names = list(f[group]) if group in f else []
+            for name in names:
+                with self._reading(f"/{group}/{name}") as f:
+                    ds = f[group][name]
+                    for sl in (ds.iter_chunks() if ds.chunks and ds.size else [()]):
+                        ds[sl]
 
     def json_attr(self, name: str):
         return json.loads(self.attrs[name])
@@ -140,4 +175,17 @@ def open_dataset(path: Path) -> Dataset:
         raise
     except (OSError, KeyError, ValueError) as exc:
         raise DatasetError(f"{path}: not a readable HDF5 dataset ({' '.join(str(exc).split())})") from None
+    missing = [k for k in REQUIRED_ATTRS if k not in attrs]
+    if missing:
+        raise DatasetError(f"{path}: dataset lacks the root attribute {missing[0]!r}"
+                           + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else "") + "; collect it again")
+    for k in (k for k in REQUIRED_ATTRS if k.endswith("_json")):
+        try:
+            json.loads(attrs[k])
+        except (TypeError, ValueError) as exc:
+            raise DatasetError(f"{path}: root attribute {k!r} is not JSON ({' '.join(str(exc).split())[:120]})") from None
+    cams = json.loads(attrs["cameras_json"])
+    if not isinstance(cams, dict) or not isinstance(cams.get("config"), dict) or \
+            not isinstance(cams.get("intrinsics"), dict) or "width" not in cams["intrinsics"]:
+        raise DatasetError(f"{path}: root attribute 'cameras_json' lacks the camera's config or intrinsics")
     return Dataset(path, attrs, size)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from insertionctl.collect.dataset import Dataset
+from insertionctl.collect.dataset import Dataset, DatasetError
 from insertionctl.collect.targets import KINDS
 from insertionctl.correction import AXES
 
@@ -50,8 +50,8 @@ def info(ds: Dataset) -> dict:
 
 
 def contact_sheet(ds: Dataset, out: Path, count: int = 16, columns: int = 4, seed: int = 0) -> Path:
-    """A grid of stereo pairs (left | right) with their kind and label, as a PNG."""
-    import h5py
+    """A grid of stereo pairs (left | right) with their kind and label, as a PNG. The
+    samples are read before anything is drawn or written: a damaged file writes nothing."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -60,13 +60,10 @@ def contact_sheet(ds: Dataset, out: Path, count: int = 16, columns: int = 4, see
     from insertionctl.files import write_figure
 
     if ds.size == 0:
-        raise ValueError(f"{ds.path}: the dataset has no samples to show")
+        raise DatasetError(f"{ds.path}: the dataset has no samples to show")
     rng = np.random.default_rng(seed)
     picks = np.sort(rng.choice(ds.size, size=min(count, ds.size), replace=False))
-    with h5py.File(ds.path, "r") as f:
-        g = f["samples"]
-        left, right = g["left"][picks], g["right"][picks]
-        label, kind = g["label"][picks], g["kind"][picks]
+    left, right, label, kind = (ds.rows(name, picks) for name in ("left", "right", "label", "kind"))
     rows = -(-len(picks) // columns)
     fig, axes = plt.subplots(rows, columns, figsize=(columns * 3.2, rows * 1.9), squeeze=False)
     for ax in axes.ravel():

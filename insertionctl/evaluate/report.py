@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from insertionctl.evaluate.metrics import wilson_interval
-from insertionctl.files import write_atomic, write_figure, write_json
+from insertionctl.files import BadInput, write_atomic, write_figure, write_json
 
 
 def summarize_trials(rows: list[dict]) -> dict:
@@ -49,13 +49,27 @@ def write_summary(out: Path, meta: dict, rows: list[dict], steps: list[dict] | N
     return summary
 
 
+def num(value, spec: str = ".2f") -> str:
+    """A table cell: `value` formatted, or "-" where there is no number (None as read back from
+    strict JSON, or NaN, e.g. the mean time of a run without a success)."""
+    if value is None or (isinstance(value, (float, np.floating)) and not np.isfinite(value)):
+        return "-"
+    return format(value, spec)
+
+
+def _float(value) -> float:
+    """A summary value for plotting: None (no number) as NaN, which matplotlib leaves out."""
+    return float("nan") if value is None else float(value)
+
+
 def steps_table(steps: list[dict]) -> str:
     """Per-step success of a multi-step run: of the trials that reached the step, how many it won."""
     lines = ["| step | kind | succeeded / reached | median time (s) | lock error median / max (deg) |",
              "|---|---|---|---|---|"]
     for s in steps:
-        lock = (f"{s['lock_error_median_deg']:.1f} / {s['lock_error_max_deg']:.1f}" if "lock_error_median_deg" in s else "")
-        lines.append(f"| {s['step']} | {s['kind']} | {s['successes']}/{s['attempted']} | {s['time_median_s']:.2f} | {lock} |")
+        lock = (f"{num(s['lock_error_median_deg'], '.1f')} / {num(s['lock_error_max_deg'], '.1f')}"
+                if "lock_error_median_deg" in s else "")
+        lines.append(f"| {s['step']} | {s['kind']} | {s['successes']}/{s['attempted']} | {num(s['time_median_s'])} | {lock} |")
     return "\n".join(lines) + "\n"
 
 
@@ -66,13 +80,18 @@ def markdown_table(summaries: list[dict]) -> str:
     for s in sorted(summaries, key=lambda s: (s["task"], s["policy"])):
         lo, hi = s["success_ci95"]
         lines.append(f"| {s['task']} | {s['policy']} | {s['successes']}/{s['trials']} ({100 * s['success_rate']:.1f}%) | "
-                     f"{100 * lo:.1f}-{100 * hi:.1f}% | {s['time_mean_s']:.2f} | {s['time_median_s']:.2f} | "
-                     f"{s['peak_force_mean_n']:.1f} / {s['peak_force_max_n']:.1f} | {s['contact_mean_s']:.2f} | {s['errors']} |")
+                     f"{100 * lo:.1f}-{100 * hi:.1f}% | {num(s.get('time_mean_s'))} | {num(s.get('time_median_s'))} | "
+                     f"{num(s.get('peak_force_mean_n'), '.1f')} / {num(s.get('peak_force_max_n'), '.1f')} | "
+                     f"{num(s.get('contact_mean_s'))} | {s.get('errors', '-')} |")
     return head + "\n".join(lines) + "\n"
 
 
+SUMMARY_KEYS = ("task", "policy", "successes", "trials", "success_rate", "success_ci95")  # what the table needs
+
+
 def load_runs(paths: list[Path]) -> list[dict]:
-    """summary.json of each run folder (or of every run folder below a given folder)."""
+    """summary.json of each run folder (or of every run folder below a given folder);
+    FileNotFoundError or `files.BadInput`, one line naming the file, if one is not."""
     found = []
     for p in paths:
         p = Path(p)
@@ -81,11 +100,12 @@ def load_runs(paths: list[Path]) -> list[dict]:
             raise FileNotFoundError(f"{p}: no summary.json (not an eval run folder)")
         for f in files:
             try:
-                d = json.loads(f.read_text())
-                if not {"task", "policy", "successes", "trials"} <= set(d):
-                    raise ValueError("missing task/policy/successes/trials")
-            except (json.JSONDecodeError, ValueError) as exc:
-                raise ValueError(f"{f}: not an eval summary ({exc})") from None
+                d = json.loads(f.read_text())  # NaN too: summaries written before they became strict JSON
+            except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+                raise BadInput(f"{f}: not an eval summary ({' '.join(str(exc).split())})") from None
+            missing = [k for k in SUMMARY_KEYS if k not in d] if isinstance(d, dict) else ["an object"]
+            if missing:
+                raise BadInput(f"{f}: not an eval summary (no {', '.join(missing)})")
             found.append(d)
     return found
 
@@ -115,7 +135,7 @@ def plot_runs(summaries: list[dict], out: Path) -> Path:
         rate = [100 * by[t]["success_rate"] if t in by else np.nan for t in tasks]
         bars = [success_error_bars(by[t]) if t in by else (0.0, 0.0) for t in tasks]
         lo, hi = [b[0] for b in bars], [b[1] for b in bars]
-        tm = [by[t]["time_mean_s"] if t in by else np.nan for t in tasks]
+        tm = [_float(by[t].get("time_mean_s")) if t in by else np.nan for t in tasks]
         a1.bar(x + j * width, rate, width, yerr=[lo, hi], capsize=3, label=pol)
         a2.bar(x + j * width, tm, width, label=pol)
     a1.set_ylabel("success (%)")

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from insertionctl.evaluate.report import write_summary
 from insertionctl.evaluate.trials import GRASP_MODES, run_trials
-from insertionctl.files import folder_lock, write_json
+from insertionctl.files import BadInput, check_out_folder, folder_lock, write_json
 from insertionctl.spec.fingerprint import spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
 
@@ -30,9 +31,9 @@ def build_policy(name: str, cell, model=None, goal=None):
     if name == "spiral":
         return SpiralPolicy(step, period=ex.step_period)
     if name not in LEARNED:
-        raise ValueError(f"--policy: unknown policy {name!r} (choose from {', '.join(POLICIES)})")
+        raise BadInput(f"--policy: unknown policy {name!r} (choose from {', '.join(POLICIES)})")
     if model is None:
-        raise ValueError(f"--policy {name}: needs a trained checkpoint (--checkpoint)")
+        raise BadInput(f"--policy {name}: needs a trained checkpoint (--checkpoint)")
     from insertionctl.policy.learned import delta_corrector, relation_corrector
 
     if name == "delta":
@@ -48,38 +49,83 @@ def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path
     """N trials of one policy. A multi-step task runs its whole sequence (insert, then the
     turns, switched by image similarity) unless `insert_only`. `grasp`: fresh or carry
     (default: the spec's `evaluation.grasp`); `regrasp` (after a failure) needs carry.
+    = `prepare(...).run(progress)`: everything is checked before `out` is touched.
     `files.FolderBusy` while another process evaluates into `out`."""
+    return prepare(spec, policy_name, trials, seed, out, checkpoint, record, regrasp, device, insert_only,
+                   grasp).run(progress)
+
+
+@dataclass
+class Evaluation:
+    """An evaluation whose inputs have all been checked (and its network loaded); `run` takes
+    the folder's lock and writes."""
+
+    spec: TaskSpec
+    policy_name: str
+    trials: int
+    seed: int
+    out: Path
+    model: object
+    record: int
+    regrasp: bool
+    grasp: str
+    sequence: bool
+    meta: dict
+
+    def run(self, progress=None) -> dict:
+        with folder_lock(self.out):
+            _check_resume(self.out, self.meta)  # again under the lock: another process may have written since
+            return _evaluate(self.spec, self.policy_name, self.trials, self.seed, self.out, self.model, self.record,
+                             self.regrasp, progress, self.grasp, self.sequence, dict(self.meta))
+
+
+def prepare(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path, checkpoint: Path | None = None,
+            record: int = 0, regrasp: bool = False, device: str = "cpu", insert_only: bool = False,
+            grasp: str | None = None) -> Evaluation:
+    """Check everything the user gave (settings, the checkpoint, a folder holding trials of
+    other settings) without creating `out` or its lock: `files.BadInput` or
+    `checkpoint.CheckpointError` (one line each) leave `out` as it was."""
+    out = Path(out)
     grasp = grasp or spec.evaluation.grasp
     if grasp not in GRASP_MODES:
-        raise ValueError(f"--grasp: {grasp!r} is not fresh or carry")
+        raise BadInput(f"--grasp: {grasp!r} is not fresh or carry")
     if regrasp and grasp != "carry":
-        raise ValueError("--regrasp: re-grasping after a failure needs --grasp carry (fresh draws a grasp every trial)")
-    with folder_lock(Path(out)):
-        return _evaluate(spec, policy_name, trials, seed, Path(out), checkpoint, record, regrasp, progress, device,
-                         insert_only, grasp)
-
-
-def _evaluate(spec, policy_name, trials, seed, out, checkpoint, record, regrasp, progress, device, insert_only, grasp) -> dict:
-    from insertionctl.sim.cameras import CameraConfig, camera_from_dict
-    from insertionctl.sim.cell import SimCell, SimConfig
-
+        raise BadInput("--regrasp: re-grasping after a failure needs --grasp carry (fresh draws a grasp every trial)")
+    if policy_name not in POLICIES:
+        raise BadInput(f"--policy: unknown policy {policy_name!r} (choose from {', '.join(POLICIES)})")
+    if policy_name in LEARNED and checkpoint is None:
+        raise BadInput(f"--policy {policy_name}: needs a trained checkpoint (--checkpoint)")
+    for option, value, least in (("--trials", trials, 1), ("--seed", seed, 0), ("--record", record, 0)):
+        if value < least:
+            raise BadInput(f"{option}: must be {least} or more (got {value})")
     sequence = len(spec.steps) > 1 and not insert_only
-    needs_cameras = policy_name in LEARNED or record > 0 or sequence
+    features = sequence and spec.execution.similarity == "features"
+    if features and checkpoint is None:
+        raise BadInput(f"{spec.source or spec.name}: execution.similarity: 'features' needs a trained network; "
+                       "evaluate a learned --policy with its --checkpoint, or use similarity ncc")
+    check_out_folder(out)
+    model = None
+    if checkpoint is not None and (policy_name in LEARNED or features):
+        from insertionctl.policy.learned import LearnedModel
+
+        model = LearnedModel(checkpoint, device)
     meta = {"task": spec.name, "policy": policy_name, "seed": seed, "spec_hash": spec_hash(spec),
             "checkpoint": str(checkpoint) if checkpoint else None, "regrasp_on_failure": regrasp, "grasp": grasp,
             "sequence": [s.kind for s in spec.steps] if sequence else ["insert"]}
     _check_resume(out, meta)
+    return Evaluation(spec, policy_name, trials, seed, out, model, record, regrasp, grasp, sequence, meta)
+
+
+def _evaluate(spec, policy_name, trials, seed, out, model, record, regrasp, progress, grasp, sequence, meta) -> dict:
+    from insertionctl.sim.cameras import CameraConfig
+    from insertionctl.sim.cell import SimCell, SimConfig
+
+    needs_cameras = policy_name in LEARNED or record > 0 or sequence
     write_json(out / "resolved_spec.json", spec_dict(spec))
     write_json(out / "eval.json", {k: meta[k] for k in RESUME_KEYS})
     started = time.time()
-    model = None
-    wants_model = policy_name in LEARNED or (sequence and spec.execution.similarity == "features")
-    if wants_model and checkpoint is not None:
-        from insertionctl.policy.learned import LearnedModel
-
-        model = LearnedModel(checkpoint, device)
     # render at the resolution (and optics) the network was trained with
-    camera = camera_from_dict(model.camera) if model is not None and model.camera else CameraConfig()
+    camera = model.camera_config() if model is not None else CameraConfig()
     with SimCell(spec, SimConfig(cameras=camera), cameras=needs_cameras) as cell:
         goals = None
         if sequence:
@@ -121,8 +167,8 @@ def _check_resume(out: Path, meta: dict) -> None:
         old.setdefault("grasp", "carry")
         for k in RESUME_KEYS:
             if k in old and old[k] != meta[k]:
-                raise ValueError(f"{out}: holds trials with {k} {old[k]!r}, not {meta[k]!r}; "
-                                 "use another --out (or delete the folder) to evaluate with these settings")
+                raise BadInput(f"{out}: holds trials with {k} {old[k]!r}, not {meta[k]!r}; "
+                               "use another --out (or delete the folder) to evaluate with these settings")
         return
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from insertionctl.files import dumps_json
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.sim.cell import Grip, SimCell, sample_grip
@@ -190,7 +191,7 @@ def append_trial(path: Path, row: dict) -> None:
     import os
 
     with open(path, "a", encoding="utf-8") as f:
-        f.write(json.dumps(row) + "\n")
+        f.write(dumps_json(row) + "\n")
         f.flush()
         os.fsync(f.fileno())
 
@@ -214,7 +215,7 @@ def run_trials(cell: SimCell, policy, trials: int, seed: int, out: Path | None, 
     rows = read_trials(path) if path is not None else []
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text("".join(json.dumps(r) + "\n" for r in rows))  # drop a torn tail
+        path.write_text("".join(dumps_json(r) + "\n" for r in rows))  # drop a torn tail
     grip = _grip_from(rows[-1]["grip"]) if rows else trial_grip(cell, seed, 0)
     for i in range(len(rows), trials):
         if grasp == "fresh":

@@ -17,6 +17,7 @@ import torch
 
 from insertionctl.collect.dataset import Dataset, open_dataset
 from insertionctl.collect.targets import KINDS
+from insertionctl.files import BadInput
 from insertionctl.spec.fingerprint import content_hash
 
 UNLABELED = KINDS.index("unlabeled")
@@ -130,7 +131,7 @@ class TrainingData:
         self.val = np.array(val, dtype=np.int64).reshape(-1, 2)
         self.unlabeled = np.array(unlabeled, dtype=np.int64).reshape(-1, 2)
         if len(self.train) < 2:
-            raise ValueError(f"{paths[0]}: fewer than 2 labeled training samples; collect more iterations")
+            raise BadInput(f"{paths[0]}: fewer than 2 labeled training samples; collect more iterations")
         all_train = np.stack([self.labels[d][r] for d, r in self.train])
         self.norm = Normalization(all_train.mean(axis=0), np.maximum(all_train.std(axis=0), STD_FLOOR))
         self.fingerprints = [dataset_fingerprint(ds) for ds in self.datasets]
@@ -166,7 +167,7 @@ class TrainingData:
         g = [goal if goal is not None else None for goal in self.goals]
         if any(x is None for x in g):
             missing = [str(ds.path) for ds, x in zip(self.datasets, g) if x is None]
-            raise ValueError(f"{missing[0]}: dataset has no /goal observation; collect it again")
+            raise BadInput(f"{missing[0]}: dataset has no /goal observation; collect it again")
         images = stack_images(np.concatenate([x["left"] for x in g]), np.concatenate([x["right"] for x in g]))
         wrench = torch.from_numpy(np.concatenate([np.concatenate([x["force"], x["moment"]], 1) for x in g]).astype(np.float32))
         label = torch.from_numpy(self.norm.normalise(np.concatenate([x["label"] for x in g]))).float()

@@ -21,9 +21,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from insertionctl.files import folder_lock
+from insertionctl.files import BadInput, folder_lock
 from insertionctl.learn.augment import AugmentConfig, apply, contrastive_preset, regression_preset, resize, sample_params
-from insertionctl.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from insertionctl.learn.checkpoint import CheckpointError, check_weights, load_checkpoint, save_checkpoint
 from insertionctl.learn.data import Normalization, TrainingData
 from insertionctl.learn.model import InsertionNet, ModelConfig
 from insertionctl.learn.recipe import Recipe
@@ -53,7 +53,7 @@ def pick_device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     if name == "cuda" and not torch.cuda.is_available():
-        raise ValueError("device: cuda requested but torch sees no CUDA device")
+        raise BadInput("--device: cuda requested but torch sees no CUDA device")
     return torch.device(name)
 
 
@@ -141,6 +141,7 @@ class Trainer:
                 dataclasses.replace(camera_from_dict(mine), size=1):
             raise CheckpointError(f"{path}: trained on images from another camera ({ck.get('camera')}); "
                                   f"the dataset's is {mine}")
+        check_weights(path, self.model.state_dict(), ck["model"])
         self.model.load_state_dict(ck["model"])
         self.data.norm = Normalization.from_dict(ck["normalization"])
         self.init = {"path": str(path), "fingerprint": ck.get("fingerprint"), "tasks": [d["task"] for d in ck["datasets"]]}
@@ -153,6 +154,7 @@ class Trainer:
         ck = load_checkpoint(path, map_location=self.device)
         if ck.get("fingerprint") != self.fingerprint:
             raise CheckpointError(f"{path}: made with another recipe or dataset; use another --out or --restart")
+        check_weights(path, self.model.state_dict(), ck["model"])
         self.model.load_state_dict(ck["model"])
         self.opt.load_state_dict(ck["optimizer"])
         self.step = int(ck["step"])

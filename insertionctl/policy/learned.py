@@ -8,7 +8,8 @@ import numpy as np
 import torch
 
 from insertionctl.learn.augment import resize
-from insertionctl.learn.checkpoint import load_checkpoint
+from insertionctl.files import artifact_file
+from insertionctl.learn.checkpoint import CheckpointError, check_weights, load_checkpoint
 from insertionctl.learn.data import Normalization, stack_images
 from insertionctl.learn.model import InsertionNet, ModelConfig
 from insertionctl.robot.interface import Observation
@@ -24,15 +25,34 @@ class LearnedModel:
         if device == "cpu" and threads:
             torch.set_num_threads(threads)
         ck = load_checkpoint(checkpoint, map_location=device)
+        self.path = path = artifact_file(checkpoint, "checkpoint.pt")
         self.checkpoint = ck
         self.device = torch.device(device)
-        self.cfg = ModelConfig(**ck["model_config"])
+        self.cfg = ModelConfig(**ck["model_config"])  # its fields are checked by load_checkpoint
         self.model = InsertionNet(self.cfg).to(self.device)
+        check_weights(path, self.model.state_dict(), ck["model"])
         self.model.load_state_dict(ck["model"])
         self.model.eval()
         self.norm = Normalization.from_dict(ck["normalization"])
         self.camera = ck.get("camera", {})
         self.tasks = [d["task"] for d in ck["datasets"]]
+        self.camera_config()  # a camera this version cannot render is refused now, not mid-run
+
+    def camera_config(self):
+        """The camera the network was trained with (the default one if the checkpoint does not say)."""
+        import dataclasses
+
+        from insertionctl.sim.cameras import CameraConfig, camera_from_dict
+
+        if not self.camera:
+            return CameraConfig()
+        unknown = sorted(set(self.camera) - {f.name for f in dataclasses.fields(CameraConfig)})
+        if unknown:
+            raise CheckpointError(f"{self.path}: checkpoint's 'camera' has unknown field {unknown[0]!r}")
+        try:
+            return camera_from_dict(self.camera)
+        except (TypeError, ValueError) as exc:  # CameraConfig's own checks of the values
+            raise CheckpointError(f"{self.path}: checkpoint's 'camera' is not valid ({' '.join(str(exc).split())})") from None
 
     def _inputs(self, obs: Observation) -> tuple[torch.Tensor, torch.Tensor]:
         images = stack_images(obs.left[None], obs.right[None]).to(self.device)
