@@ -99,3 +99,27 @@ def test_task_option_bad_name():
     (line,) = result.stderr.splitlines()
     assert line.startswith("usbb: no task file or shipped task of that name (available: ac_2pin, ")
     assert "Traceback" not in result.output
+
+
+def test_a_directory_is_not_a_task(write_task):
+    (write_task(BASE).parent / "tasks").mkdir()
+    result = runner.invoke(app, ["validate", "tasks/", "tasks"])
+    assert result.exit_code == 2
+    message = "is a directory, not a task file (give a file such as tasks/NAME.yaml, or a task name)"
+    assert result.stderr.splitlines() == [f"tasks/: {message}", f"tasks: {message}"]
+    # a task name still wins over a folder of that name
+    (write_task(BASE).parent / "usb").mkdir()
+    assert runner.invoke(app, ["validate", "usb"]).exit_code == 0
+
+
+def test_a_directory_given_to_the_loader(write_task):
+    from insertionctl.spec import SpecError, load_task
+
+    folder = write_task(BASE).parent / "d.yaml"
+    folder.mkdir()
+    try:
+        load_task(folder)
+    except SpecError as e:
+        assert str(e) == "d.yaml: is a directory, not a task file"
+    else:
+        raise AssertionError("no SpecError")

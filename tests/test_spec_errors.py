@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from conftest import BASE, line_of
 
@@ -249,7 +251,7 @@ def test_missing_file_is_one_line(tmp_path, monkeypatch):
     assert str(problem) == "gone.yaml: file not found"
 
 
-@pytest.mark.parametrize(("text", "got"), [("", "an empty file"), ("- 1\n- 2\n", "list")])
+@pytest.mark.parametrize(("text", "got"), [("", "an empty file"), ("- 1\n- 2\n", "a list"), ("42\n", "a number")])
 def test_not_a_mapping(write_task, text, got):
     problem = only_problem(write_task(text))
     assert str(problem) == f"t.yaml:1: a task file must be a YAML mapping (got {got})"
@@ -261,3 +263,63 @@ def test_spec_error_str_is_all_lines(write_task):
         load_task(write_task(text))
     assert str(info.value).splitlines() == [str(p) for p in info.value.problems]
     assert len(info.value.problems) == 2
+
+
+# (case, replacement of BASE text, path, the exact message): hints come from the keys valid
+# where the unknown one is, never from another section's
+HINTS = [
+    ("board has no thickness", ("  size_mm: [100, 100, 25]", "  size_mm: [100, 100, 25]\n  thickness_mm: 3"), "board.thickness_mm", "unknown key"),
+    ("a plug has no diameter", ("clearance_mm: 0.5", "clearance_mm: 0.5\n  diameter_mm: 3"), "plug.diameter_mm", "unknown key"),
+    ("a rectangle has no diameter", ("height_mm: 6}", "height_mm: 6, diameter_mm: 6}"), "socket.holes[0].profile.diameter_mm", "unknown key"),
+    ("a rectangle has no vertices", ("height_mm: 6}", "height_mm: 6, vertices_mm: [[0, 0]]}"), "socket.holes[0].profile.vertices_mm", "unknown key"),
+    ("hole offset", ("      depth_mm: 12", "      offset: [0, 0]\n      depth_mm: 12"), "socket.holes[0].offset", "unknown key (did you mean 'offset_mm'?)"),
+    ("noise in grasp", (None, "grasp: {noise: {positon_mm: [0, 0, 0]}}\n"), "grasp.noise.positon_mm", "unknown key (did you mean 'position_mm'?)"),
+    ("top level", (None, "evalution: {trials: 3}\n"), "evalution", "unknown key (did you mean 'evaluation'?)"),
+]
+
+
+@pytest.mark.parametrize(("edits", "path", "message"), [c[1:] for c in HINTS], ids=[c[0] for c in HINTS])
+def test_did_you_mean_only_suggests_keys_of_that_place(write_task, edits, path, message):
+    problem = only_problem(write_task(_apply(edits)))
+    assert (problem.path, problem.message) == (path, message)
+
+
+def test_misspelled_step_key_suggests_the_steps_key(write_task):
+    problems = problems_of(write_task(BASE + "steps: [{kind: insert}, {kind: rotate, angel_deg: 90}]\n"))
+    assert [(p.path, p.message) for p in problems] == [
+        ("steps[1].angle_deg", "required field missing"),
+        ("steps[1].angel_deg", "unknown key (did you mean 'angle_deg'?)"),
+    ]
+
+
+# (case, replacement of BASE text, path, the exact message): the YAML's words, never pydantic's
+# ("instance of BoardDoc", "Input should be", "Value error, ", "dictionary", Python type names)
+WORDING = [
+    ("section is a list", ("board:\n  position_mm: [450, 0, 25]\n  size_mm: [100, 100, 25]", "board: [1, 2]"), "board", "must be a mapping (got a list)"),
+    ("section is a number", ("clearance_mm: 0.5", "clearance_mm: 0.5\n  pins: [{profile: 3}]"), "plug.pins[0].profile", "must be a mapping (got 3)"),
+    ("profile is a word", ("profile: {kind: rectangle, width_mm: 10, height_mm: 6}", "profile: square"), "socket.holes[0].profile", "must be a mapping (got 'square')"),
+    ("list is a mapping", ("  holes:\n" + HOLE, "  holes: {a: 1}\n"), "socket.holes", "must be a list (got a mapping)"),
+    ("step is a number", (None, "steps: [3]\n"), "steps[0]", "must be a mapping (got 3)"),
+    ("name is a number", ("name: t", "name: 12"), "name", "must be a string (got 12)"),
+    ("tag is a mapping", (None, "tags: [{a: 1}]\n"), "tags[0]", "must be a string (got a mapping)"),
+    ("switch is a word", (None, "grasp: {slip: {enabled: 'yes'}}\n"), "grasp.slip.enabled", "must be true or false (got 'yes')"),
+    ("count is a float", (None, "evaluation: {trials: 2.5}\n"), "evaluation.trials", "must be a whole number (got 2.5)"),
+    ("kind is a number", ("kind: rectangle", "kind: 3"), "socket.holes[0].profile.kind",
+     "must be one of 'rectangle', 'rounded_rectangle', 'stadium', 'circle', 'half_circle', 'trapezoid', 'polygon' (got 3)"),
+    ("literal", (None, "execution: {policy: 3}\n"), "execution.policy", "must be 'delta' or 'relation' (got 3)"),
+    ("key is a number", ("clearance_mm: 0.5", "clearance_mm: 0.5\n  1: 2"), "plug", "key 1 must be a name (a string)"),
+    ("odd key is quoted", ("clearance_mm: 0.5", "clearance_mm: 0.5\n  \"a b\": 2"), "plug['a b']", "unknown key"),
+]
+
+
+@pytest.mark.parametrize(("edits", "path", "message"), [c[1:] for c in WORDING], ids=[c[0] for c in WORDING])
+def test_messages_speak_of_the_yaml(write_task, edits, path, message):
+    problem = only_problem(write_task(_apply(edits)))
+    assert (problem.path, problem.message) == (path, message)
+    assert not re.search(r"instance of|Input should|Value error|dictionary|Doc\b|\b(dict|int|str|float|bool|NoneType)\b", problem.message)
+
+
+def test_a_key_with_a_line_break_is_still_one_line(write_task):
+    problem = only_problem(write_task(BASE.replace("clearance_mm: 0.5", 'clearance_mm: 0.5\n  "a\\nb\\u2028c": 2')))
+    assert len(str(problem).splitlines()) == 1
+    assert problem.message == "unknown key"

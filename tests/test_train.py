@@ -93,6 +93,10 @@ def test_recipe_augment_switches_reach_the_augmentations(dataset, tmp_path):
     ("name: r\ntrain: {axis_weights: {x: 0, y: 0, z: 0, rx: 0, ry: 0, rz: 0}}\n", "train.axis_weights: "),
     ("name: r\ncollect: {supersample: 0}\n", "collect.supersample"),
     ("train: {}\n", "name"),
+    ('name: r\ntrain: {steps: "600"}\n', ":2: train.steps: must be a whole number"),
+    ("name: r\ntrain: {steps: true}\n", ":2: train.steps: must be a whole number"),
+    ("name: r\ntrain: {lr: .inf}\n", ":2: train.lr: must be a finite number"),
+    ("name: r\ntrain:\n  steps: 3\n  steps: 4\n", ":4: train.steps: duplicate key"),
 ])
 def test_bad_recipe_is_one_line_naming_file_and_field(tmp_path, text, field):
     path = tmp_path / "r.yaml"

@@ -3,6 +3,10 @@
 A recipe is independent of the task: the same `default.yaml` trains any connector. Units at
 the YAML boundary follow the task files (`_mm`, `_deg`, `_s`); these settings are mostly
 unitless (steps, rates, weights).
+
+Recipes are read by the task files' machinery (`insertionctl.spec.document`): the same size,
+nesting and alias limits, duplicate keys refused, strict types (no "600" or true for a number),
+finite numbers only, and one `file:line: field.path: reason` line per problem.
 """
 
 from __future__ import annotations
@@ -11,18 +15,28 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from insertionctl.spec import document
+from insertionctl.spec.errors import Problem, SpecError
 
 RECIPES_DIR = Path(__file__).resolve().parents[2] / "recipes"
 
 
+MAX_SEED = 2**32 - 1  # numpy and torch both take 0 .. 2**32 - 1
+
+
 class RecipeError(Exception):
-    """One line per problem: `file: field.path: reason`."""
+    """One line per problem: `file:line: field.path: reason`; `problems` holds them (empty for
+    a recipe name that resolves to nothing)."""
+
+    def __init__(self, message: str, problems: list[Problem] | None = None):
+        super().__init__(message)
+        self.problems = list(problems or [])
 
 
 class _Doc(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
 class LossWeightsDoc(_Doc):
@@ -63,10 +77,10 @@ class TrainDoc(_Doc):
     image_size: int = Field(64, ge=16, le=512, description="Network input size (px).")
     batch_size: int = Field(64, ge=2, le=4096, description="Samples per step; every sample of a batch shares one augmentation.")
     steps: int = Field(600, ge=1, description="Optimiser steps.")
-    lr: float = Field(5e-4, gt=0, description="AdamW learning rate (cosine decay to 5% over the steps).")
-    weight_decay: float = Field(1e-4, ge=0, description="AdamW weight decay.")
+    lr: float = Field(5e-4, gt=0, le=1, description="AdamW learning rate (cosine decay to 5% over the steps).")
+    weight_decay: float = Field(1e-4, ge=0, le=1, description="AdamW weight decay.")
     warmup_steps: int = Field(20, ge=0, description="Linear learning-rate warm-up.")
-    seed: int = Field(0, description="Seed of batches, augmentations and initialisation.")
+    seed: int = Field(0, ge=0, le=MAX_SEED, description="Seed of batches, augmentations and initialisation.")
     val_fraction: float = Field(0.1, ge=0, lt=1, description="Share of labeled iterations held out for validation.")
     eval_every: int = Field(100, ge=1, description="Validate and checkpoint every this many steps.")
     goal_pair_fraction: float = Field(0.3, ge=0, le=1, description="Share of relation pairs whose second member is the goal (final-state) observation.")
@@ -92,7 +106,7 @@ class EvalDoc(_Doc):
     policies: list[Literal["default", "oracle", "straight", "spiral", "delta", "relation"]] = Field(
         default_factory=lambda: ["default"], description="Policies `run` evaluates; default = the task's execution.policy.")
     trials: int = Field(50, ge=1, description="Trials per policy in `run`.")
-    seed: int = Field(0, description="Seed of the trial targets.")
+    seed: int = Field(0, ge=0, le=MAX_SEED, description="Seed of the trial targets.")
     record: int = Field(2, ge=0, description="GIFs of the first K trials.")
 
 
@@ -179,6 +193,10 @@ def resolve_recipe(name_or_path: str | Path | None) -> Path:
     given = Path(name_or_path)
     if given.is_file():
         return given
+    text = str(name_or_path)
+    if given.suffix in (".yaml", ".yml") or "/" in text or "\\" in text or given.is_dir():
+        what = "is a directory, not a recipe file" if given.is_dir() else "file not found"
+        raise RecipeError(f"{text}: {what}")
     for folder in (Path.cwd() / "recipes", RECIPES_DIR):
         candidate = folder / f"{name_or_path}.yaml"
         if candidate.is_file():
@@ -188,26 +206,21 @@ def resolve_recipe(name_or_path: str | Path | None) -> Path:
 
 
 def load_recipe(path: str | Path) -> Recipe:
+    """Read and validate a recipe file. Raises `RecipeError`, one line per problem."""
     path = Path(path)
+    shown = document.display(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise RecipeError(f"{path}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f":{mark.line + 1}" if mark else ""
-        raise RecipeError(f"{path}{where}: not valid YAML ({getattr(exc, 'problem', exc)})") from None
-    if not isinstance(data, dict):
-        raise RecipeError(f"{path}: a recipe is a mapping of keys to values")
-    try:
-        doc = RecipeDoc.model_validate(data)
-    except ValidationError as exc:
-        lines = []
-        for e in exc.errors():
-            loc = ".".join(str(p) for p in e["loc"])
-            msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
-            lines.append(f"{path}: {loc}: {msg}")
-        raise RecipeError("\n".join(lines)) from None
+        data, lines, findings = document.parse_yaml(document.read_text(path, shown, "recipe file"), shown)
+        if not isinstance(data, dict):
+            raise document.not_a_mapping(shown, data, "recipe file")
+    except SpecError as e:
+        raise RecipeError(str(e), e.problems) from None
+    problems = [document.problem(shown, lines, loc, message) for loc, message in findings]
+    doc, schema_problems, _ = document.validate(RecipeDoc, data, shown, lines)
+    problems = sorted(problems + schema_problems, key=lambda p: p.line or 0)
+    if problems:
+        raise RecipeError("\n".join(str(p) for p in problems), problems)
+    assert doc is not None
     t = doc.train
     train = TrainSettings(
         t.image_size, t.batch_size, t.steps, t.lr, t.weight_decay, t.warmup_steps, t.seed, t.val_fraction,

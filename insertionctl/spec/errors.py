@@ -21,7 +21,9 @@ class Problem:
 
     def __str__(self) -> str:
         where = self.file if self.line is None else f"{self.file}:{self.line}"
-        return f"{where}: {self.path}: {self.message}" if self.path else f"{where}: {self.message}"
+        text = f"{where}: {self.path}: {self.message}" if self.path else f"{where}: {self.message}"
+        # One line, whatever a file name, key or value held (newline, U+2028, ...).
+        return " ".join(text.splitlines())
 
 
 class SpecError(Exception):

@@ -2,7 +2,8 @@
 
 Every problem of a file is collected (schema errors, duplicate keys and the cross-field checks
 below) and raised together as one `SpecError`, each problem pointing at the line of the
-offending key. Cross-field checks run on every top-level section that passed the schema, so a
+offending key. Reading and parsing (size, nesting and alias limits, line numbers) and the
+wording of schema errors are shared with the recipe loader, in `insertionctl.spec.document`. Cross-field checks run on every top-level section that passed the schema, so a
 typo in `grasp` does not hide a hole that is too deep.
 
 Conventions decided here:
@@ -19,21 +20,19 @@ Conventions decided here:
 
 from __future__ import annotations
 
-import difflib
 import math
-import re
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-import yaml
-from pydantic import TypeAdapter, ValidationError
+from pydantic import TypeAdapter
 
 from insertionctl.pose import quaternion_from_rotation, rotation_from_rpy
-from insertionctl.spec import frames, task
+from insertionctl.spec import document, frames, task
+from insertionctl.spec.document import Finding, Loc
 from insertionctl.spec.errors import Problem, SpecError
-from insertionctl.spec.schema import NAMED_COLORS, UNION_TAGS, TaskDocument, field_names
+from insertionctl.spec.schema import NAMED_COLORS, TaskDocument
 from insertionctl.units import deg, mm
 
 BOARD_MARGIN_MM = 3.0  # wall between a hole (or the lock) and the board edge
@@ -41,9 +40,6 @@ FIT_TOLERANCE_MM = 1e-6  # slack on explicit-pin fit comparisons, against float 
 DEFAULT_PIN_EXTRA_MM = 5.0  # default pin length = deepest hole + this
 BODY_MARGIN_MM = 4.0  # default plug body = pins' bounding box + this per side
 BODY_HEIGHT_MM = 15.0
-
-Loc = tuple[str | int, ...]  # a field path, e.g. ("socket", "holes", 0, "depth_mm")
-Finding = tuple[Loc, str]
 
 
 def load_task(path: str | Path) -> task.TaskSpec:
@@ -58,29 +54,20 @@ def load_task_document(path: str | Path) -> TaskDocument:
 
 
 def _load(path: Path) -> tuple[TaskDocument, str]:
-    shown = _display(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SpecError([Problem(shown, None, "", "file not found")]) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise SpecError([Problem(shown, None, "", f"cannot read: {e}")]) from None
-    data, lines, findings = _parse_yaml(text, shown)
+    shown = document.display(path)
+    data, lines, findings = document.parse_yaml(document.read_text(path, shown, "task file"), shown)
     if not isinstance(data, dict):
-        got = "an empty file" if data is None else type(data).__name__
-        raise SpecError([Problem(shown, 1, "", f"a task file must be a YAML mapping (got {got})")])
+        raise document.not_a_mapping(shown, data, "task file")
 
     def problem(loc: Loc, message: str) -> Problem:
-        return Problem(shown, _line(lines, loc), _format_path(loc), message)
+        return document.problem(shown, lines, loc, message)
 
     problems = [problem(loc, msg) for loc, msg in findings]
-    doc = None
-    try:
-        doc = TaskDocument.model_validate(data)
+    doc, schema_problems, errors = document.validate(TaskDocument, data, shown, lines)
+    problems += schema_problems
+    if doc is not None:
         sections = {name: getattr(doc, name) for name in TaskDocument.model_fields}
-    except ValidationError as e:
-        errors = e.errors()
-        problems += [problem(*_explain(err)) for err in errors]
+    else:
         sections = _valid_sections(data, errors)
     problems += [problem(loc, msg) for loc, msg in _cross_check(sections, path.stem)]
     if problems:
@@ -88,132 +75,6 @@ def _load(path: Path) -> tuple[TaskDocument, str]:
         raise SpecError(problems)
     assert doc is not None
     return doc, shown
-
-
-def _display(path: Path) -> str:
-    try:
-        return str(path.resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
-
-
-# --- YAML with line numbers ----------------------------------------------------------------
-
-
-class _YamlLoader(yaml.SafeLoader):
-    """SafeLoader that also reads `1e-3` / `2.5E3` as floats, as YAML 1.2 does (PyYAML
-    otherwise returns them as strings, which the strict schema would then reject)."""
-
-
-_YamlLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
-
-
-def _parse_yaml(text: str, shown: str) -> tuple[Any, dict[Loc, int], list[Finding]]:
-    """Data, the 1-based line of every key / list item, and duplicate-key findings."""
-    loader = _YamlLoader(text)
-    try:
-        node = loader.get_single_node()
-        data = loader.construct_document(node) if node is not None else None
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        what = e.problem or e.context or "invalid YAML"
-        raise SpecError([Problem(shown, mark.line + 1 if mark else None, "", f"YAML syntax error: {what}")]) from None
-    except yaml.YAMLError as e:
-        raise SpecError([Problem(shown, None, "", f"YAML syntax error: {e}")]) from None
-    finally:
-        loader.dispose()
-    lines: dict[Loc, int] = {(): 1}
-    findings: list[Finding] = []
-    if node is not None:
-        _index_lines(node, (), lines, findings)
-    return data, lines, findings
-
-
-def _index_lines(node: yaml.Node, loc: Loc, lines: dict[Loc, int], findings: list[Finding]) -> None:
-    if isinstance(node, yaml.MappingNode):
-        for key_node, value_node in node.value:
-            if not isinstance(key_node, yaml.ScalarNode):
-                continue
-            child = (*loc, key_node.value)
-            if child in lines:
-                # PyYAML silently keeps the last one; a duplicated key is almost always a mistake.
-                findings.append((child, f"duplicate key (first at line {lines[child]})"))
-            lines[child] = key_node.start_mark.line + 1
-            _index_lines(value_node, child, lines, findings)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            lines[(*loc, i)] = item.start_mark.line + 1
-            _index_lines(item, (*loc, i), lines, findings)
-
-
-def _line(lines: dict[Loc, int], loc: Loc) -> int:
-    """Line of `loc`, or of its nearest ancestor present in the file (for missing or derived fields)."""
-    while loc not in lines:
-        loc = loc[:-1]
-    return lines[loc]
-
-
-def _format_path(loc: Loc) -> str:
-    out = ""
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out
-
-
-# --- schema errors -------------------------------------------------------------------------
-
-_KNOWN_KEYS = sorted(field_names())
-
-
-def _explain(err: dict) -> Finding:
-    """A pydantic error as (path, one-line message)."""
-    loc = _clean_loc(err["loc"])
-    kind, ctx, got = err["type"], err.get("ctx", {}), err.get("input")
-    bounds = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
-    if kind == "missing":
-        return loc, "required field missing"
-    if kind == "extra_forbidden":
-        close = difflib.get_close_matches(str(loc[-1]), _KNOWN_KEYS, n=1)
-        return loc, "unknown key" + (f" (did you mean {close[0]!r}?)" if close else "")
-    if kind in bounds:
-        limit = next(iter(ctx.values()))
-        return loc, f"must be {bounds[kind]} {_num(limit)} (got {_num(got)})"
-    if kind in ("too_short", "too_long"):
-        n = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
-        want = "exactly" if _fixed_length(err["loc"]) else ("at least" if kind == "too_short" else "at most")
-        return loc, f"must have {want} {n} item{'s' if n != 1 else ''} (got {ctx.get('actual_length')})"
-    if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
-        what = "a whole number" if kind.startswith("int") else "a number"
-        return loc, f"must be {what} (got {got!r})"
-    if kind == "literal_error":
-        return loc, f"must be {ctx['expected']} (got {got!r})"
-    if kind == "union_tag_invalid":
-        return (*loc, "kind"), f"must be one of {ctx['expected_tags']} (got {ctx['tag']!r})"
-    if kind == "union_tag_not_found":
-        return loc, "needs a 'kind'"
-    if kind == "string_pattern_mismatch":
-        return loc, f"must be a lowercase slug: letters, digits and '_' (got {got!r})"
-    message = err["msg"].removeprefix("Value error, ")
-    return loc, message[0].lower() + message[1:]
-
-
-def _clean_loc(loc: tuple) -> Loc:
-    """Drop the union tags pydantic inserts after `profile` and after list indices."""
-    out: list[str | int] = []
-    for part in loc:
-        if isinstance(part, str) and part in UNION_TAGS and out and (out[-1] == "profile" or isinstance(out[-1], int)):
-            continue
-        out.append(part)
-    return tuple(out)
-
-
-def _fixed_length(loc: tuple) -> bool:
-    # Only these lists have a variable length; every other list is a fixed 2- or 3-vector.
-    return loc[-1] not in ("holes", "steps", "vertices_mm")
 
 
 def _num(value: Any) -> str:

@@ -22,11 +22,22 @@ def resolve_task(name_or_path: str | Path) -> Path:
     if given.is_file():
         return given
     text = str(name_or_path)
-    if given.suffix in (".yaml", ".yml") or "/" in text or "\\" in text:
-        raise SpecError([Problem(text, None, "", "file not found")])
+    looks_like_path = given.suffix in (".yaml", ".yml") or "/" in text or "\\" in text
+    if looks_like_path:
+        raise SpecError([Problem(text, None, "", _not_a_file(given))])
     for folder in (Path.cwd() / "tasks", SHIPPED_DIR):
         candidate = folder / f"{text}.yaml"
         if candidate.is_file():
             return candidate
+    if given.exists():  # a bare name that is a folder here, and no task of that name
+        raise SpecError([Problem(text, None, "", _not_a_file(given))])
     names = ", ".join(p.stem for p in list_tasks()) or "none"
     raise SpecError([Problem(text, None, "", f"no task file or shipped task of that name (available: {names})")])
+
+
+def _not_a_file(given: Path) -> str:
+    if given.is_dir():
+        return "is a directory, not a task file (give a file such as tasks/NAME.yaml, or a task name)"
+    if given.exists():
+        return "is not a regular file"
+    return "file not found"

@@ -3,8 +3,9 @@
 Units are explicit at this boundary: every dimensioned field ends in `_mm`, `_deg`, `_n`,
 `_kg`, `_s`, `_nm` (N m) or `_nms` (N m s / rad). Optional fields left out (`None`) are derived by
 `insertionctl.spec.loader`, which also converts to SI and runs the cross-field checks. The
-models are strict (no silent str -> number coercion) and reject unknown keys, so a typo is an
-error, never an ignored setting.
+models are strict (no silent str -> number coercion), refuse non-finite numbers (`.nan`, `.inf`)
+and unknown keys, so a typo is an error, never an ignored setting; every quantity has a range
+(the types below).
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ NAMED_COLORS: dict[str, tuple[float, float, float, float]] = {
 def _color(value: Any) -> str | list[float]:
     if isinstance(value, str):
         if value not in NAMED_COLORS:
-            raise ValueError(f"unknown colour {value!r} (named colours: {', '.join(NAMED_COLORS)})")
+            got = value if len(value) <= 40 else value[:37] + "..."
+            raise ValueError(f"unknown colour {got!r} (named colours: {', '.join(NAMED_COLORS)})")
         return value
     if (
         isinstance(value, list)
@@ -45,7 +47,8 @@ def _color(value: Any) -> str | list[float]:
         and all(isinstance(c, (int, float)) and not isinstance(c, bool) and 0.0 <= c <= 1.0 for c in value)
     ):
         return [float(c) for c in value]
-    raise ValueError(f"must be a colour name or [r, g, b, a] with each value in 0..1 (got {value!r})")
+    got = repr(value) if len(repr(value)) <= 40 else repr(value)[:37] + "..."
+    raise ValueError(f"must be a colour name or [r, g, b, a] with each value in 0..1 (got {got})")
 
 
 # A plain validator keeps colour errors to one message instead of one per union branch.
@@ -62,16 +65,48 @@ Color = Annotated[
     ),
 ]
 
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
-Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-PositiveVec3 = Annotated[list[Positive], Field(min_length=3, max_length=3)]
-NonNegativeVec3 = Annotated[list[NonNegative], Field(min_length=3, max_length=3)]
+# --- physical quantities ---------------------------------------------------------------------
+# Every number is finite (`allow_inf_nan=False` on every model) and every quantity has a range:
+# generous for any cell a robot arm works in, small enough that no product or sum of them
+# overflows or loses all precision. The cross-field checks in the loader narrow them further.
+
+MAX_LENGTH_MM = 5000.0  # sizes, positions, offsets: 5 m either way
+MAX_ANGLE_DEG = 360.0  # one full turn either way
+MASS_KG = (0.001, 10.0)  # 1 g .. 10 kg
+MAX_FRICTION = 10.0  # Coulomb coefficients; real ones are below 2
+MAX_FORCE_N = 10_000.0
+MAX_TORQUE_NM = 100.0  # also for damping, N m s / rad
+MAX_TIME_S = 3600.0  # one hour
+MAX_RATE_DEG_S = 3600.0
+MAX_RATIO = 1000.0  # unitless factors such as Delta_Z
+MAX_COUNT = 1_000_000  # iterations, samples, trials
+
+Length = Annotated[float, Field(ge=-MAX_LENGTH_MM, le=MAX_LENGTH_MM)]
+PositiveLength = Annotated[float, Field(gt=0, le=MAX_LENGTH_MM)]
+NonNegativeLength = Annotated[float, Field(ge=0, le=MAX_LENGTH_MM)]
+Angle = Annotated[float, Field(ge=-MAX_ANGLE_DEG, le=MAX_ANGLE_DEG)]
+PositiveAngle = Annotated[float, Field(gt=0, le=MAX_ANGLE_DEG)]
+NonNegativeAngle = Annotated[float, Field(ge=0, le=MAX_ANGLE_DEG)]
+Mass = Annotated[float, Field(ge=MASS_KG[0], le=MASS_KG[1])]
+Friction = Annotated[float, Field(ge=0, le=MAX_FRICTION)]
+Force = Annotated[float, Field(gt=0, le=MAX_FORCE_N)]
+Torque = Annotated[float, Field(ge=0, le=MAX_TORQUE_NM)]
+Duration = Annotated[float, Field(gt=0, le=MAX_TIME_S)]
+Rate = Annotated[float, Field(gt=0, le=MAX_RATE_DEG_S)]
+Ratio = Annotated[float, Field(gt=0, le=MAX_RATIO)]
+Count = Annotated[int, Field(gt=0, le=MAX_COUNT)]
+NonNegativeCount = Annotated[int, Field(ge=0, le=MAX_COUNT)]
+
+Vec2 = Annotated[list[Length], Field(min_length=2, max_length=2)]
+Vec3 = Annotated[list[Length], Field(min_length=3, max_length=3)]
+AngleVec3 = Annotated[list[Angle], Field(min_length=3, max_length=3)]
+PositiveVec3 = Annotated[list[PositiveLength], Field(min_length=3, max_length=3)]
+NonNegativeVec3 = Annotated[list[NonNegativeLength], Field(min_length=3, max_length=3)]
+NonNegativeAngleVec3 = Annotated[list[NonNegativeAngle], Field(min_length=3, max_length=3)]
 
 
 class _Doc(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
 # --- cross-sections ------------------------------------------------------------------------
@@ -79,38 +114,38 @@ class _Doc(BaseModel):
 
 class Rectangle(_Doc):
     kind: Literal["rectangle"] = Field(description="Rectangle, width along x and height along y.")
-    width_mm: Positive = Field(description="Extent along the profile's x axis (mm).")
-    height_mm: Positive = Field(description="Extent along the profile's y axis (mm).")
+    width_mm: PositiveLength = Field(description="Extent along the profile's x axis (mm).")
+    height_mm: PositiveLength = Field(description="Extent along the profile's y axis (mm).")
 
 
 class RoundedRectangle(_Doc):
     kind: Literal["rounded_rectangle"] = Field(description="Rectangle with rounded corners.")
-    width_mm: Positive = Field(description="Extent along the profile's x axis (mm).")
-    height_mm: Positive = Field(description="Extent along the profile's y axis (mm).")
-    corner_radius_mm: Positive = Field(description="Corner radius (mm), at most min(width, height) / 2.")
+    width_mm: PositiveLength = Field(description="Extent along the profile's x axis (mm).")
+    height_mm: PositiveLength = Field(description="Extent along the profile's y axis (mm).")
+    corner_radius_mm: PositiveLength = Field(description="Corner radius (mm), at most min(width, height) / 2.")
 
 
 class Stadium(_Doc):
     kind: Literal["stadium"] = Field(description="Rectangle with fully rounded short sides (a slot).")
-    width_mm: Positive = Field(description="Extent along the profile's x axis (mm).")
-    height_mm: Positive = Field(description="Extent along the profile's y axis (mm).")
+    width_mm: PositiveLength = Field(description="Extent along the profile's x axis (mm).")
+    height_mm: PositiveLength = Field(description="Extent along the profile's y axis (mm).")
 
 
 class Circle(_Doc):
     kind: Literal["circle"] = Field(description="Full disc.")
-    diameter_mm: Positive = Field(description="Diameter (mm).")
+    diameter_mm: PositiveLength = Field(description="Diameter (mm).")
 
 
 class HalfCircle(_Doc):
     kind: Literal["half_circle"] = Field(description="Half disc, flat side along x at the bottom (-y).")
-    diameter_mm: Positive = Field(description="Diameter of the full disc, i.e. the flat side's length (mm).")
+    diameter_mm: PositiveLength = Field(description="Diameter of the full disc, i.e. the flat side's length (mm).")
 
 
 class Trapezoid(_Doc):
     kind: Literal["trapezoid"] = Field(description="Isosceles trapezoid, the wide side at the bottom (-y).")
-    width_mm: Positive = Field(description="Bottom side length, along x (mm).")
-    top_width_mm: Positive = Field(description="Top side length, along x (mm).")
-    height_mm: Positive = Field(description="Distance between the two parallel sides, along y (mm).")
+    width_mm: PositiveLength = Field(description="Bottom side length, along x (mm).")
+    top_width_mm: PositiveLength = Field(description="Top side length, along x (mm).")
+    height_mm: PositiveLength = Field(description="Distance between the two parallel sides, along y (mm).")
 
 
 class Polygon(_Doc):
@@ -132,33 +167,33 @@ Profile = Annotated[
 
 class BoardDoc(_Doc):
     position_mm: Vec3 = Field(description="Centre of the board's top face in the world frame, robot base at the origin (mm).")
-    yaw_deg: float = Field(0.0, description="Board rotation about world z (deg).")
+    yaw_deg: Angle = Field(0.0, description="Board rotation about world z (deg).")
     size_mm: PositiveVec3 = Field(description="Board extent [x, y, thickness] (mm); thickness must exceed every hole depth.")
     color: Color = Field("wood", description="Board colour: a name or [r, g, b, a] in 0..1.")
-    friction: NonNegative = Field(0.8, description="Board surface friction coefficient.")
+    friction: Friction = Field(0.8, description="Board surface friction coefficient.")
 
 
 class HoleDoc(_Doc):
     profile: Profile = Field(description="Cross-section of the hole.")
     offset_mm: Vec2 = Field([0.0, 0.0], description="Hole centre in the socket frame (mm).")
-    yaw_deg: float = Field(0.0, description="Hole rotation about z in the socket frame (deg).")
-    depth_mm: Positive = Field(description="Hole depth below the board's top face (mm).")
+    yaw_deg: Angle = Field(0.0, description="Hole rotation about z in the socket frame (deg).")
+    depth_mm: PositiveLength = Field(description="Hole depth below the board's top face (mm).")
 
 
 class LockDoc(_Doc):
-    radius_mm: Positive = Field(description="Radius of the lock cylinder turning about the socket's z axis (mm).")
-    lower_deg: float = Field(description="Lower joint limit (deg), <= 0: the key enters at 0.")
-    upper_deg: float = Field(description="Upper joint limit (deg), >= 0.")
-    friction_nm: NonNegative = Field(0.05, description="Coulomb joint friction torque (N m).")
-    damping_nms: NonNegative = Field(0.01, description="Viscous joint damping (N m s / rad).")
+    radius_mm: PositiveLength = Field(description="Radius of the lock cylinder turning about the socket's z axis (mm).")
+    lower_deg: Angle = Field(description="Lower joint limit (deg), <= 0: the key enters at 0.")
+    upper_deg: Angle = Field(description="Upper joint limit (deg), >= 0.")
+    friction_nm: Torque = Field(0.05, description="Coulomb joint friction torque (N m).")
+    damping_nms: Torque = Field(0.01, description="Viscous joint damping (N m s / rad).")
     color: Color = Field("brass", description="Lock cylinder colour: a name or [r, g, b, a] in 0..1.")
 
 
 class SocketDoc(_Doc):
     position_mm: Vec2 = Field([0.0, 0.0], description="Socket-frame origin on the board's top face, in the board frame (mm).")
-    yaw_deg: float = Field(0.0, description="Socket rotation about z in the board frame (deg).")
+    yaw_deg: Angle = Field(0.0, description="Socket rotation about z in the board frame (deg).")
     color: Color = Field("dark_grey", description="Socket (hole walls) colour: a name or [r, g, b, a] in 0..1.")
-    insertion_depth_mm: Positive | None = Field(
+    insertion_depth_mm: PositiveLength | None = Field(
         None, description="How deep the pin tips sit when inserted (mm); default: the shallowest hole's depth."
     )
     holes: list[HoleDoc] = Field(min_length=1, description="The socket's holes; the plug gets one pin per hole.")
@@ -175,17 +210,17 @@ class PinDoc(_Doc):
 
 
 class PlugDoc(_Doc):
-    clearance_mm: Positive = Field(
+    clearance_mm: PositiveLength = Field(
         description="Gap per side between each pin and its hole wall (mm); pins are derived by insetting "
         "each hole's profile by it."
     )
-    pin_length_mm: Positive | None = Field(None, description="Pin length (mm); default: deepest hole + 5 mm.")
+    pin_length_mm: PositiveLength | None = Field(None, description="Pin length (mm); default: deepest hole + 5 mm.")
     body_size_mm: PositiveVec3 | None = Field(
         None, description="Plug body box above the pins [x, y, z] (mm); default: pins' bounding box + 4 mm per side, 15 mm high."
     )
     color: Color = Field("orange", description="Plug colour: a name or [r, g, b, a] in 0..1.")
-    mass_kg: Positive = Field(0.02, description="Plug mass (kg).")
-    friction: NonNegative = Field(0.5, description="Plug surface friction coefficient.")
+    mass_kg: Mass = Field(0.02, description="Plug mass (kg).")
+    friction: Friction = Field(0.5, description="Plug surface friction coefficient.")
     pins: list[PinDoc] | None = Field(
         None, description="Explicit pins, one per hole in the same order, instead of deriving them from holes and clearance."
     )
@@ -193,27 +228,27 @@ class PlugDoc(_Doc):
 
 class NoiseDoc(_Doc):
     position_mm: NonNegativeVec3 = Field([0.2, 0.2, 0.0], description="Per-trial uniform half-widths on the grasp offset [x, y, z] (mm).")
-    angle_deg: NonNegativeVec3 = Field([0.0, 0.0, 1.0], description="Per-trial uniform half-widths on the grasp angle [roll, pitch, yaw] (deg).")
+    angle_deg: NonNegativeAngleVec3 = Field([0.0, 0.0, 1.0], description="Per-trial uniform half-widths on the grasp angle [roll, pitch, yaw] (deg).")
 
 
 class SlipDoc(_Doc):
     enabled: bool = Field(True, description="Whether the plug may slip in the fingers.")
-    max_force_n: Positive = Field(40.0, description="Holding force above which the plug slips (N).")
+    max_force_n: Force = Field(40.0, description="Holding force above which the plug slips (N).")
 
 
 class GraspDoc(_Doc):
-    height_mm: Positive | None = Field(
+    height_mm: PositiveLength | None = Field(
         None, description="TCP height above the pin tips (mm); default: the middle of the plug body."
     )
     offset_mm: Vec2 = Field([0.0, 0.0], description="TCP offset from the plug axis in the plug frame (mm).")
-    angle_deg: Vec3 = Field([0.0, 0.0, 0.0], description="Nominal plug rotation in the fingers [roll, pitch, yaw] (deg).")
+    angle_deg: AngleVec3 = Field([0.0, 0.0, 0.0], description="Nominal plug rotation in the fingers [roll, pitch, yaw] (deg).")
     noise: NoiseDoc = Field(default_factory=NoiseDoc, description="Per-trial grasp variation.")
     slip: SlipDoc = Field(default_factory=SlipDoc, description="Slip of the plug in the fingers.")
 
 
 class FinalPoseDoc(_Doc):
     position_mm: Vec3 = Field(description="TCP position with the plug inserted, world frame (mm).")
-    rpy_deg: Vec3 = Field([180.0, 0.0, 0.0], description="TCP orientation [roll, pitch, yaw] (deg); default: tool pointing down.")
+    rpy_deg: AngleVec3 = Field([180.0, 0.0, 0.0], description="TCP orientation [roll, pitch, yaw] (deg); default: tool pointing down.")
 
 
 # --- sequence and algorithm parameters -----------------------------------------------------
@@ -226,8 +261,8 @@ class InsertStep(_Doc):
 class RotateStep(_Doc):
     kind: Literal["rotate"] = Field(description="Turn the inserted plug (and the lock) about an axis.")
     axis: Literal["x", "y", "z"] = Field("z", description="Rotation axis in the plug frame; a lock turns about z.")
-    angle_deg: float = Field(description="Signed angle relative to the previous step (deg).")
-    tolerance_deg: Positive = Field(5.0, description="Allowed lock-angle error for success (deg).")
+    angle_deg: Angle = Field(description="Signed angle relative to the previous step (deg).")
+    tolerance_deg: PositiveAngle = Field(5.0, description="Allowed lock-angle error for success (deg).")
 
 
 Step = Annotated[Union[InsertStep, RotateStep], Field(discriminator="kind")]
@@ -237,14 +272,14 @@ class CollectionDoc(_Doc):
     # the paper's r_0 = 10 mm and theta_0 = 10 deg are "maximum" values; as the std they put the
     # median board-touching sample 8.5 mm from the hole, beyond the +-5 mm execution starts from
     # (README, Architecture: measured on square_peg, 90/100 -> 100/100 inserted at 5 mm / 5 deg)
-    r0_mm: Positive = Field(5.0, description="Algorithm 1 r_0: position std of the random targets (mm); the paper's maximum of 10 mm read as 2 std.")
-    theta0_deg: NonNegative = Field(5.0, description="Algorithm 1 theta_0: std of the random targets' rotation about the tool axis (deg); the paper's maximum of 10 deg read as 2 std.")
-    tilt0_deg: NonNegative = Field(0.0, description="Std of the random targets' tilt about the tool x and y axes (deg); the paper draws all three angles with theta_0, see README.")
-    z_max_mm: Positive = Field(50.0, description="Algorithm 1 z_max: maximum height of T_high above z_0 (mm).")
-    iterations: int = Field(150, gt=0, description="Algorithm 1 N_tau: number of backward-learning iterations.")
-    t_max_s: Positive = Field(1.0, description="Algorithm 1 t_max: reaching time per target (s).")
-    points_per_move: int = Field(10, gt=0, description="Algorithm 1 P_rc: records per t_max.")
-    unlabeled: int = Field(150, ge=0, description="Unlabeled samples around the hole.")
+    r0_mm: PositiveLength = Field(5.0, description="Algorithm 1 r_0: position std of the random targets (mm); the paper's maximum of 10 mm read as 2 std.")
+    theta0_deg: NonNegativeAngle = Field(5.0, description="Algorithm 1 theta_0: std of the random targets' rotation about the tool axis (deg); the paper's maximum of 10 deg read as 2 std.")
+    tilt0_deg: NonNegativeAngle = Field(0.0, description="Std of the random targets' tilt about the tool x and y axes (deg); the paper draws all three angles with theta_0, see README.")
+    z_max_mm: PositiveLength = Field(50.0, description="Algorithm 1 z_max: maximum height of T_high above z_0 (mm).")
+    iterations: Count = Field(150, description="Algorithm 1 N_tau: number of backward-learning iterations.")
+    t_max_s: Duration = Field(1.0, description="Algorithm 1 t_max: reaching time per target (s).")
+    points_per_move: Count = Field(10, description="Algorithm 1 P_rc: records per t_max.")
+    unlabeled: NonNegativeCount = Field(150, description="Unlabeled samples around the hole.")
     regrasp: bool = Field(
         False, description="true: each labeled iteration holds the plug with its own draw of grasp.noise and registers "
                            "L_final for that grasp (a real cell: open and close the fingers with the plug seated, read the "
@@ -253,29 +288,29 @@ class CollectionDoc(_Doc):
 
 class ExecutionDoc(_Doc):
     policy: Literal["delta", "relation"] = Field("delta", description="Residual policy network used by Algorithm 2.")
-    transition_radius_mm: Positive = Field(20.0, description="Algorithm 2 R: transition radius (mm).")
-    lowering_rate: Positive = Field(10.0, description="Algorithm 2 Delta_Z: each step lowers by R / Delta_Z.")
-    z_final_mm: Positive = Field(0.5, description="Algorithm 2 z_final: finish when z - z_0 is below this (mm).")
-    step_period_s: Positive = Field(0.08, description="Time between residual-policy steps (s); with R / Delta_Z it sets the lowering speed.")
-    engaged_depth_mm: NonNegative | None = Field(
+    transition_radius_mm: PositiveLength = Field(20.0, description="Algorithm 2 R: transition radius (mm).")
+    lowering_rate: Ratio = Field(10.0, description="Algorithm 2 Delta_Z: each step lowers by R / Delta_Z.")
+    z_final_mm: PositiveLength = Field(0.5, description="Algorithm 2 z_final: finish when z - z_0 is below this (mm).")
+    step_period_s: Duration = Field(0.08, description="Time between residual-policy steps (s); with R / Delta_Z it sets the lowering speed.")
+    engaged_depth_mm: NonNegativeLength | None = Field(
         2.0, description="Once the pin tips are this far below the socket's top face (by the known z_0), the residual step "
                          "only lowers: it stops correcting x, y and orientation, and the walls guide the plug. null applies "
                          "Delta all the way down, as Algorithm 2 is written (mm).")
-    turn_rate_deg_s: Positive = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
+    turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "
                            "cross-correlation of the grey images; `features`, cosine of the network's backbone features.")
     similarity_threshold: float = Field(0.95, gt=0, le=1, description="Multi-step: a rotate step is done once the similarity to its goal reaches this.")
-    turn_overshoot_deg: Positive = Field(30.0, description="Multi-step: a rotate step fails if it turns this far past its nominal angle without reaching the goal (deg).")
+    turn_overshoot_deg: PositiveAngle = Field(30.0, description="Multi-step: a rotate step fails if it turns this far past its nominal angle without reaching the goal (deg).")
 
 
 class EvaluationDoc(_Doc):
-    trials: int = Field(200, gt=0, description="Number of test trials.")
-    b_xy_mm: NonNegative = Field(5.0, description="B_xy: start-point half-width in x and y (mm).")
-    b_theta_deg: NonNegative = Field(5.0, description="B_theta: start-angle half-width about z (deg).")
-    b_z_mm: NonNegative = Field(10.0, description="B_z: start-height half-width (mm).")
-    success_tolerance_mm: Positive = Field(1.0, description="Success when z - z_0 is below this (mm).")
-    timeout_s: Positive = Field(10.0, description="A trial fails after this long (s).")
+    trials: Count = Field(200, description="Number of test trials.")
+    b_xy_mm: NonNegativeLength = Field(5.0, description="B_xy: start-point half-width in x and y (mm).")
+    b_theta_deg: NonNegativeAngle = Field(5.0, description="B_theta: start-angle half-width about z (deg).")
+    b_z_mm: NonNegativeLength = Field(10.0, description="B_z: start-height half-width (mm).")
+    success_tolerance_mm: PositiveLength = Field(1.0, description="Success when z - z_0 is below this (mm).")
+    timeout_s: Duration = Field(10.0, description="A trial fails after this long (s).")
     grasp: Literal["fresh", "carry"] = Field(
         "fresh", description="fresh: each trial draws its grasp from grasp.noise (slip still acts within the trial); carry: "
                              "each trial starts with the grasp the previous one left, the paper's consecutive trials, which "
@@ -306,21 +341,6 @@ class TaskDocument(_Doc):
     collection: CollectionDoc = Field(default_factory=CollectionDoc, description="Data collection (Algorithm 1) parameters.")
     execution: ExecutionDoc = Field(default_factory=ExecutionDoc, description="Residual policy (Algorithm 2) parameters.")
     evaluation: EvaluationDoc = Field(default_factory=EvaluationDoc, description="Test procedure parameters.")
-
-
-# Tag values of the discriminated unions; pydantic puts them in error locations, a user never
-# writes them as keys, so the loader drops them from reported paths.
-UNION_TAGS = frozenset(
-    ["rectangle", "rounded_rectangle", "stadium", "circle", "half_circle", "trapezoid", "polygon", "insert", "rotate"]
-)
-
-
-def field_names() -> set[str]:
-    """Every key any model accepts, for 'did you mean' hints on unknown keys."""
-    names: set[str] = set()
-    for model in _Doc.__subclasses__():
-        names.update(model.model_fields)
-    return names
 
 
 def json_schema() -> dict:
