@@ -20,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from insertionctl.spec import document
 from insertionctl.spec.errors import Problem, SpecError
 
-RECIPES_DIR = Path(__file__).resolve().parents[2] / "recipes"
+RECIPES_DIR = Path(__file__).resolve().parents[1] / "shipped" / "recipes"  # package data; `recipes/` links here
 
 
 MAX_SEED = 2**32 - 1  # numpy and torch both take 0 .. 2**32 - 1

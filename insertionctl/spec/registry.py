@@ -6,8 +6,9 @@ from pathlib import Path
 
 from insertionctl.spec.errors import Problem, SpecError
 
-# The shipped tasks live in `tasks/` at the repository root, next to the package directory.
-SHIPPED_DIR = Path(__file__).resolve().parents[2] / "tasks"
+# The shipped tasks install with the package (package data); `tasks/` at the repository root
+# is a link to this folder, so `tasks/usb.yaml` works in a checkout.
+SHIPPED_DIR = Path(__file__).resolve().parents[1] / "shipped" / "tasks"
 
 
 def list_tasks() -> list[Path]:
