@@ -578,16 +578,34 @@ def report(
     out.print(f"wrote {out_dir}/report.md, report.png")
 
 
+def _parse_seeds(text: str | None) -> list[int] | None:
+    if text is None:
+        return None
+    try:
+        seeds = [int(part) for part in text.split(",")]
+    except ValueError:
+        seeds = []
+    if not seeds or any(s < 0 for s in seeds):
+        err.print(f"--seeds: give non-negative whole numbers separated by commas, e.g. 0,1 (got {text!r})", style="red")
+        raise typer.Exit(EXIT_SPEC)
+    return seeds
+
+
 @app.command()
 def run(
-    path: str = typer.Argument(None, metavar="[TASK_FILE]", help="Task file (or use --task)."),
-    task: str = typer.Option(None, "--task", help="Task name or path."),
+    paths: list[str] = typer.Argument(None, metavar="[TASK_FILE]...", help="Task files (or use --task)."),
+    task: str = typer.Option(None, "--task", help="Task name or path; a,b,c runs several."),
     recipe: str = typer.Option(None, "--recipe", help="Recipe name or path (default: default)."),
-    out_dir: Path = typer.Option(None, "--out", help="Run folder (default runs/TASK)."),
+    seeds: str = typer.Option(None, "--seeds", help="Training seeds, e.g. 0,1: each task runs once per seed."),
+    out_dir: Path = typer.Option(None, "--out", help="Run folder (default runs/TASK); with several tasks or "
+                                                     "--seeds, the folder holding TASK[/seedS] (default runs)."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Print the plan only."),
     force: list[str] = typer.Option(None, "--force", help="Re-run this stage (collect, train, eval) and what follows."),
 ) -> None:
-    """Compile spec + recipe into stages (collect -> train -> eval), reuse the up-to-date ones, run the rest."""
+    """Compile spec + recipe into stages (collect -> train -> eval), reuse the up-to-date ones, run the rest.
+
+    Several tasks (`run tasks/*.yaml`) and training seeds (`--seeds 0,1`) run one after the
+    other, each in its own folder; every plan is checked before the first stage runs."""
     import contextlib
 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -596,32 +614,37 @@ def run(
     from insertionctl.collect.dataset import DatasetError
     from insertionctl.collect.shards import ShardError
     from insertionctl.learn.checkpoint import CheckpointError
-    from insertionctl.pipeline import execute, plan
+    from insertionctl.pipeline import execute, plan, run_targets
 
-    given = path or task
+    given = list(paths or []) + [t for t in (task.split(",") if task else []) if t]
     if not given:
         err.print("give a task file or --task NAME", style="red")
         raise typer.Exit(EXIT_SPEC)
-    spec = _load_or_exit(given)
+    specs = [_load_or_exit(g) for g in given]
     r = _load_recipe_or_exit(recipe)
+    seed_list = _parse_seeds(seeds)
     known = {"collect", "train", "eval"}
     bad = [f for f in (force or []) if f.split(":")[0] not in known]
     if bad:
         err.print(f"--force: unknown stage {bad[0]!r} (collect, train, eval or eval:POLICY)", style="red")
         raise typer.Exit(EXIT_SPEC)
-    run_dir = out_dir or Path("runs") / spec.name
+    if out_dir is not None:
+        _check(check_out_folder, out_dir)
     forced = set(force or [])
     try:
-        stages = plan(spec, r, run_dir, forced)
+        targets = run_targets(specs, r, out_dir, seed_list)
+        plans = [(t, plan(t.spec, t.recipe, t.folder, forced)) for t in targets]
     except (BadInput, SpecError) as e:
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_SPEC) from None
-    t = Table(title=f"plan: {spec.name} with recipe {r.name} in {run_dir}")
-    for col in ("stage", "status", "key", "folder"):
-        t.add_column(col)
-    for s in stages:
-        t.add_row(s.name, s.status, s.key, str(s.folder))
-    out.print(t)
+    for target, stages in plans:
+        seed = "" if target.seed is None else f", seed {target.seed}"
+        t = Table(title=f"plan: {target.spec.name} with recipe {r.name}{seed} in {target.folder}")
+        for col in ("stage", "status", "key", "folder"):
+            t.add_column(col)
+        for s in stages:
+            t.add_row(s.name, s.status, s.key, str(s.folder))
+        out.print(t)
     if dry_run:
         return
 
@@ -631,9 +654,11 @@ def run(
                       console=err, transient=True) as bar:
             yield bar, bar.add_task(label, total=total)
 
+    done = []
     try:
-        with folder_lock(run_dir):
-            rows = execute(spec, r, stages, out, progress_factory)
+        for target, stages in plans:
+            with folder_lock(target.folder):
+                done.append((target, execute(target.spec, target.recipe, stages, out, progress_factory)))
     except FolderBusy as e:
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_BUSY) from None
@@ -643,14 +668,16 @@ def run(
     except KeyboardInterrupt:
         err.print("interrupted: finished stages are kept; re-run the same command to continue", style="yellow")
         raise typer.Exit(EXIT_INTERRUPTED) from None
-    out.print(" | ".join(f"{row['stage']} {row['status']} {row['seconds']:.0f} s" for row in rows))
-    for row in rows:
-        s = row.get("summary")
-        if s is None and row["status"] == "reused":
-            try:
-                s = json.loads((run_dir / "eval" / row["stage"].split(":")[1] / "summary.json").read_text()) \
-                    if row["stage"].startswith("eval:") else None
-            except (OSError, json.JSONDecodeError):
-                s = None
-        if s:
-            _print_summary(s, "completed" if "steps" in s else "inserted")
+    for target, rows in done:
+        head = "" if len(done) == 1 else f"{target.folder}: "
+        out.print(head + " | ".join(f"{row['stage']} {row['status']} {row['seconds']:.0f} s" for row in rows))
+        for row in rows:
+            s = row.get("summary")
+            if s is None and row["status"] == "reused":
+                try:
+                    s = json.loads((target.folder / "eval" / row["stage"].split(":")[1] / "summary.json").read_text()) \
+                        if row["stage"].startswith("eval:") else None
+                except (OSError, json.JSONDecodeError):
+                    s = None
+            if s:
+                _print_summary(s, "completed" if "steps" in s else "inserted")

@@ -68,6 +68,41 @@ def training_tasks(spec: TaskSpec, recipe: Recipe) -> list[TaskSpec]:
     return [spec if n == spec.name else load_task(resolve_task(n)) for n in names]
 
 
+@dataclass(frozen=True)
+class RunTarget:
+    """One task under one training seed, and the folder its stages run in."""
+
+    spec: TaskSpec
+    recipe: Recipe  # the run's recipe with this seed
+    folder: Path
+    seed: int | None  # None: the recipe's own seed
+
+
+def run_targets(specs: list[TaskSpec], recipe: Recipe, out: Path | None, seeds: list[int] | None = None) -> list[RunTarget]:
+    """Every task x training seed of a `run`. One task without `--seeds` runs in `out` (default
+    runs/TASK); otherwise each runs in OUT/TASK (default OUT = runs), with /seedS below it
+    when seeds are given. A seed replaces the recipe's `train.seed`, which also seeds the
+    collection; the evaluation's seed stays, so every network meets the same trials."""
+    import dataclasses
+
+    names = [s.name for s in specs]
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise BadInput(f"task {dup!r} is given twice")
+    if seeds is not None and len(set(seeds)) != len(seeds):
+        raise BadInput(f"--seeds: {seeds} repeats a seed")
+    if len(specs) == 1 and seeds is None:
+        return [RunTarget(specs[0], recipe, Path(out) if out else Path("runs") / specs[0].name, None)]
+    root = Path(out) if out else Path("runs")
+    targets = []
+    for spec in specs:
+        for seed in seeds if seeds is not None else [None]:
+            r = recipe if seed is None else dataclasses.replace(recipe, train=dataclasses.replace(recipe.train, seed=seed))
+            folder = root / spec.name if seed is None else root / spec.name / f"seed{seed}"
+            targets.append(RunTarget(spec, r, folder, seed))
+    return targets
+
+
 def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozenset()) -> list[Stage]:
     from insertionctl.sim.cameras import CameraConfig
 
