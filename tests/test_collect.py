@@ -249,7 +249,10 @@ def _cli_collect(out: Path, **kw) -> list[str]:
 
 
 def _start_and_stop(out: Path, sig: int, after_shards: int) -> subprocess.Popen:
-    proc = subprocess.Popen(_cli_collect(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT as a terminal gives it, whatever the test runner inherited: a runner started in the
+    # background of a shell without job control ignores SIGINT, and its children would too
+    proc = subprocess.Popen(_cli_collect(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
         if len(list((out / "shards").glob("*.npz"))) >= after_shards:

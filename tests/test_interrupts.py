@@ -80,7 +80,10 @@ def signal_when(cmd: list[str], ready, what: str, cwd: Path, sig: int, timeout: 
     logged in `logs` (default `cwd`)."""
     log = (logs or cwd) / f"killed_{time.monotonic_ns()}.log"
     with open(log, "w") as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=cwd, start_new_session=True)
+        # SIGINT's default disposition whatever this runner inherited (started in the background
+        # of a shell without job control, it ignores SIGINT, and so would the command)
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=cwd, start_new_session=True,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         try:
             deadline = time.monotonic() + timeout
             while not ready():
