@@ -399,17 +399,13 @@ def train(
         raise typer.Exit(EXIT_SPEC)
     out_dir = out_dir or Path("runs") / "+".join(s.name for s in specs) / "train"
     _check(check_out_folder, out_dir)
-    _check_device(device, r)
-    labeled = 0
     for s, p in zip(specs, paths):
         ds = _open_dataset_or_exit(p) if (p.exists() or p.parent.exists()) else None
         if ds is None:
             _bad(f"{p}: no dataset; run `insertionctl collect --task {s.name}` first")
         if ds.attrs.get("task") != s.name:
             _bad(f"{ds.path}: holds task {ds.attrs.get('task')!r}, not {s.name!r}")
-        labeled += _check_training_data(ds)
-    if labeled < 2:
-        _bad(f"{paths[0]}: fewer than 2 labeled training samples; collect more iterations")
+        _verify_dataset(ds)
     if steps:
         r = dataclasses.replace(r, train=dataclasses.replace(r.train, steps=steps))
     try:
@@ -444,33 +440,13 @@ def train(
     out.print(f"wrote {out_dir}/checkpoint.pt, losses.csv, losses.png, validation.json, validation.md")
 
 
-def _check_device(device: str | None, recipe) -> None:
-    """The torch device, before any work (the trainer's own check is a plain ValueError)."""
-    import torch
-
-    name = device or recipe.train.device
-    where = "--device" if device else f"recipe {recipe.name}: train.device"
-    if name == "auto":
-        return
-    try:
-        kind = torch.device(name).type
-    except RuntimeError:
-        _bad(f"{where}: {name!r} is not a torch device (auto, cpu or cuda)")
-    if kind == "cuda" and not torch.cuda.is_available():
-        _bad(f"{where}: {name} requested but torch sees no CUDA device")
-
-
-def _check_training_data(ds) -> int:
-    """Read a dataset through once (a damaged chunk is refused now, not at some step of the
-    training) and check it has its goal observation; returns its labeled sample count."""
+def _verify_dataset(ds) -> None:
+    """Read a dataset through once: a damaged chunk is refused now, not at some step of the
+    training. (Its goal and labeled samples the trainer checks as it loads them.)"""
     from insertionctl.collect.dataset import DatasetError
-    from insertionctl.collect.targets import KINDS
 
     try:
         ds.verify()
-        if ds.goal() is None:
-            _bad(f"{ds.path}: dataset has no /goal observation; collect it again")
-        return int(np.sum(ds.column("kind") != KINDS.index("unlabeled"))) if ds.size else 0
     except DatasetError as e:
         _bad(str(e))
 
@@ -496,7 +472,7 @@ def eval_cmd(
     some trials (Ctrl-C keeps the finished ones)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from insertionctl.evaluate.runner import LEARNED, POLICIES, prepare
+    from insertionctl.evaluate.runner import LEARNED, prepare
     from insertionctl.learn.checkpoint import CheckpointError
 
     _check_seed(seed)
@@ -504,8 +480,6 @@ def eval_cmd(
         _check(check_out_folder, out_dir)
     spec = _load_or_exit(task)
     policy = policy or spec.execution.policy
-    if policy not in POLICIES:
-        _bad(f"--policy: unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
     trials = trials or spec.evaluation.trials
     if policy in LEARNED and checkpoint is None:
         checkpoint = Path("runs") / spec.name / "train" / "checkpoint.pt"
@@ -586,8 +560,7 @@ def _parse_seeds(text: str | None) -> list[int] | None:
     except ValueError:
         seeds = []
     if not seeds or any(s < 0 for s in seeds):
-        err.print(f"--seeds: give non-negative whole numbers separated by commas, e.g. 0,1 (got {text!r})", style="red")
-        raise typer.Exit(EXIT_SPEC)
+        _bad(f"--seeds: give non-negative whole numbers separated by commas, e.g. 0,1 (got {text!r})")
     return seeds
 
 

@@ -24,6 +24,18 @@ plug:
 """
 
 
+def walk(data, loc=()):
+    """(location, value) of every value of a parsed YAML document, containers included, e.g.
+    (("socket", "holes", 0, "depth_mm"), 12)."""
+    yield loc, data
+    if isinstance(data, dict):
+        for key, value in data.items():
+            yield from walk(value, (*loc, key))
+    elif isinstance(data, list):
+        for i, value in enumerate(data):
+            yield from walk(value, (*loc, i))
+
+
 def line_of(text: str, needle: str) -> int:
     """1-based line of the only line containing `needle`."""
     hits = [i + 1 for i, line in enumerate(text.splitlines()) if needle in line]

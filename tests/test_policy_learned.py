@@ -43,6 +43,7 @@ def test_a_trained_network_inserts_where_straight_down_does_not(runs, trained_sq
     straight = summaries["straight"]["successes"]
     got = summaries[policy]["successes"]
     note = (policy, got, straight, trained_square_peg.validation["delta"])
+    print(f"{policy} {got}/{TRIALS}, straight {straight}/{TRIALS}, held-out Delta {note[3]}")  # shown by pytest -rP
     assert straight <= 1, note  # +-5 mm against 0.5 mm of clearance: straight down lands on the board
     assert got >= at_least and got >= straight + at_least - 1, note
     # a success is a real insertion, judged by the simulator, with a small final lateral error

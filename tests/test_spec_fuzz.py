@@ -18,6 +18,8 @@ from insertionctl.learn.recipe import RECIPES_DIR, RecipeError, load_recipe
 from insertionctl.spec import SpecError, list_tasks, load_task
 from insertionctl.spec.schema import TaskDocument
 
+from conftest import walk
+
 TASKS = {p.stem: p.read_text(encoding="utf-8") for p in list_tasks()}
 RECIPES = {p.stem: p.read_text(encoding="utf-8") for p in sorted(RECIPES_DIR.glob("*.yaml"))}
 
@@ -67,16 +69,6 @@ VALUES = st.recursive(
 )
 
 
-def _locations(data, loc=()):
-    yield loc
-    if isinstance(data, dict):
-        for key, value in data.items():
-            yield from _locations(value, (*loc, key))
-    elif isinstance(data, list):
-        for i, value in enumerate(data):
-            yield from _locations(value, (*loc, i))
-
-
 def _at(data, loc):
     for part in loc:
         data = data[part]
@@ -86,7 +78,7 @@ def _at(data, loc):
 def _mutate_data(draw, data):
     """Replace a value (any type, or a bad number), delete a key or item, or add a key."""
     op = draw(st.sampled_from(["replace", "number", "delete", "add"]))
-    locs = list(_locations(data))
+    locs = [loc for loc, _ in walk(data)]
     if op in ("replace", "number", "delete"):
         inner = [loc for loc in locs if loc]
         if op == "number":  # a bad number where a number is: the likeliest slip to pass unseen

@@ -6,7 +6,7 @@ import math
 
 import pytest
 import yaml
-from conftest import BASE
+from conftest import BASE, walk
 
 from insertionctl.spec import SpecError, load_task, load_task_document, resolve_task
 
@@ -27,16 +27,9 @@ def _clean(data):
     return data
 
 
-def _numbers(data, loc=()):
+def _numbers(data):
     """The location of every number in `data`."""
-    if isinstance(data, dict):
-        for key, value in data.items():
-            yield from _numbers(value, (*loc, key))
-    elif isinstance(data, list):
-        for i, value in enumerate(data):
-            yield from _numbers(value, (*loc, i))
-    elif isinstance(data, (int, float)) and not isinstance(data, bool):
-        yield loc
+    return [loc for loc, v in walk(data) if isinstance(v, (int, float)) and not isinstance(v, bool)]
 
 
 def _full_lock_task() -> dict:

@@ -231,6 +231,7 @@ def test_fine_tuning_trains_the_pretrained_network_on_the_new_task(trained_squar
     moved = [k for k, v in tuned.model.named_parameters() if not torch.allclose(v, start[k])]
     assert len(moved) > 20
     after = result.validation
+    print(f"held-out Delta on the new task, before / after: {before['delta']} / {after['delta']}")  # pytest -rP
     assert _xy_error(after) < 0.6 * _xy_error(before), (before["delta"], after["delta"])
     assert after["delta"]["rz"] < before["delta"]["rz"], (before["delta"], after["delta"])
     ck = load_checkpoint(tmp_path / "tuned")

@@ -75,8 +75,38 @@ class Evaluation:
     def run(self, progress=None) -> dict:
         with folder_lock(self.out):
             _check_resume(self.out, self.meta)  # again under the lock: another process may have written since
-            return _evaluate(self.spec, self.policy_name, self.trials, self.seed, self.out, self.model, self.record,
-                             self.regrasp, progress, self.grasp, self.sequence, dict(self.meta))
+            return self._trials(progress)
+
+    def _trials(self, progress) -> dict:
+        from insertionctl.sim.cameras import CameraConfig
+        from insertionctl.sim.cell import SimCell, SimConfig
+
+        spec, out, model, meta = self.spec, self.out, self.model, dict(self.meta)
+        needs_cameras = self.policy_name in LEARNED or self.record > 0 or self.sequence
+        write_json(out / "resolved_spec.json", spec_dict(spec))
+        write_json(out / "eval.json", {k: meta[k] for k in RESUME_KEYS})
+        started = time.time()
+        # render at the resolution (and optics) the network was trained with
+        camera = model.camera_config() if model is not None else CameraConfig()
+        with SimCell(spec, SimConfig(cameras=camera), cameras=needs_cameras) as cell:
+            goals = None
+            if self.sequence:
+                from insertionctl.evaluate.multistep import capture_goals, save_goals
+
+                goals = capture_goals(cell)
+                save_goals(goals, out / "goals")
+            policy = build_policy(self.policy_name, cell, model, goals[0] if goals else None)
+            runner = _sequence_runner(cell.spec, goals, model) if self.sequence else None
+            rows = run_trials(cell, policy, self.trials, self.seed, out, self.regrasp, progress, self.record, runner,
+                              self.grasp)
+        meta["wall_s"] = time.time() - started
+        if not self.sequence:
+            return write_summary(out, meta, rows)
+        from insertionctl.evaluate.multistep import summarize_steps
+
+        meta["similarity"] = spec.execution.similarity
+        meta["similarity_threshold"] = spec.execution.similarity_threshold
+        return write_summary(out, meta, rows, summarize_steps(rows, spec.steps))
 
 
 def prepare(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path, checkpoint: Path | None = None,
@@ -114,36 +144,6 @@ def prepare(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path,
             "sequence": [s.kind for s in spec.steps] if sequence else ["insert"]}
     _check_resume(out, meta)
     return Evaluation(spec, policy_name, trials, seed, out, model, record, regrasp, grasp, sequence, meta)
-
-
-def _evaluate(spec, policy_name, trials, seed, out, model, record, regrasp, progress, grasp, sequence, meta) -> dict:
-    from insertionctl.sim.cameras import CameraConfig
-    from insertionctl.sim.cell import SimCell, SimConfig
-
-    needs_cameras = policy_name in LEARNED or record > 0 or sequence
-    write_json(out / "resolved_spec.json", spec_dict(spec))
-    write_json(out / "eval.json", {k: meta[k] for k in RESUME_KEYS})
-    started = time.time()
-    # render at the resolution (and optics) the network was trained with
-    camera = model.camera_config() if model is not None else CameraConfig()
-    with SimCell(spec, SimConfig(cameras=camera), cameras=needs_cameras) as cell:
-        goals = None
-        if sequence:
-            from insertionctl.evaluate.multistep import capture_goals, save_goals
-
-            goals = capture_goals(cell)
-            save_goals(goals, out / "goals")
-        policy = build_policy(policy_name, cell, model, goals[0] if goals else None)
-        runner = _sequence_runner(cell.spec, goals, model) if sequence else None
-        rows = run_trials(cell, policy, trials, seed, out, regrasp, progress, record, runner, grasp)
-    meta["wall_s"] = time.time() - started
-    if not sequence:
-        return write_summary(out, meta, rows)
-    from insertionctl.evaluate.multistep import summarize_steps
-
-    meta["similarity"] = spec.execution.similarity
-    meta["similarity_threshold"] = spec.execution.similarity_threshold
-    return write_summary(out, meta, rows, summarize_steps(rows, spec.steps))
 
 
 # what the trials already in a run folder must share with the ones a resume would add

@@ -50,11 +50,17 @@ def scaled(cfg: AugmentConfig, s: float) -> AugmentConfig:
 
 
 def pick_device(name: str) -> torch.device:
+    """`auto`, `cpu` or `cuda[:N]`; `files.BadInput` for a name torch does not know or a CUDA
+    device it does not see."""
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if name == "cuda" and not torch.cuda.is_available():
-        raise BadInput("--device: cuda requested but torch sees no CUDA device")
-    return torch.device(name)
+    try:
+        device = torch.device(name)
+    except RuntimeError:
+        raise BadInput(f"device: {name!r} is not a torch device (auto, cpu or cuda)") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise BadInput(f"device: {name} requested but torch sees no CUDA device")
+    return device
 
 
 @dataclass
