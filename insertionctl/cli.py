@@ -17,6 +17,7 @@ import typer
 from insertionctl.cli_common import EXIT_BUSY, EXIT_INTERRUPTED, EXIT_SPEC, bad as _bad, err, out
 from insertionctl.cli_cell import CELL_HELP, cell_app, load_cell_or_exit
 from insertionctl.cli_common import InsertionctlError, fail as _fail, print_problems as _print_problems
+from insertionctl.cli_common import EXECUTOR_HELP, RAY_ADDRESS_HELP, WORKERS_HELP, connect_or_exit, executor_or_exit
 from insertionctl.files import BadInput, FolderBusy, check_out_file, check_out_folder, folder_lock
 from insertionctl.layout import RunLayout
 from insertionctl.progress import stage_progress
@@ -243,13 +244,15 @@ def collect(
     task: str = typer.Option(..., "--task", help="Task name (tasks/NAME.yaml) or path."),
     iterations: int = typer.Option(None, "--iterations", min=1, help="Algorithm 1 iterations N (default: the spec's)."),
     unlabeled: int = typer.Option(None, "--unlabeled", min=0, help="Unlabeled samples M (default: the spec's)."),
-    workers: int = typer.Option(1, "--workers", min=1, help="Worker processes, each with its own simulation."),
+    workers: int = typer.Option(None, "--workers", min=1, help=WORKERS_HELP.format(local=1)),
     seed: int = typer.Option(0, "--seed", help="Seed of the random targets."),
     out_dir: Path = typer.Option(None, "--out", help="Dataset folder (default runs/TASK/collect)."),
     image_size: int = typer.Option(64, "--image-size", help="Wrist camera resolution (px)."),
     supersample: int = typer.Option(DEFAULT_SUPERSAMPLE, "--supersample", min=1, max=4,
                                     help="Render k times larger and average k x k blocks (anti-aliasing)."),
     cell: str = typer.Option(None, "--cell", help=CELL_HELP),
+    executor: str = typer.Option("local", "--executor", help=EXECUTOR_HELP),
+    ray_address: str = typer.Option(None, "--ray-address", help=RAY_ADDRESS_HELP),
 ) -> None:
     """General Backward Learning (Algorithm 1): labeled and unlabeled samples into DIR/dataset.h5.
 
@@ -261,6 +264,7 @@ def collect(
     from insertionctl.collect.shards import ShardError
 
     _check_seed(seed)
+    ex = executor_or_exit(executor, workers, ray_address)
     cameras = _camera_config(image_size, DEFAULT_FOV_DEG, supersample)
     config = cell_config(load_cell_or_exit(cell), size=cameras.size, supersample=cameras.supersample)
     spec = _load_or_exit(task)
@@ -269,7 +273,8 @@ def collect(
     settings = CollectSettings(
         iterations=iterations or spec.collection.iterations,
         unlabeled=spec.collection.unlabeled if unlabeled is None else unlabeled,
-        seed=seed, workers=workers, cell=config)
+        seed=seed, workers=ex.workers or 1, cell=config, executor=ex)
+    connect_or_exit(ex)
     with stage_progress(f"collect {spec.name}", None, err) as bar:
         unstable = 0
 
@@ -294,6 +299,8 @@ def collect(
             err.print(f"interrupted: kept {s.samples} samples in {s.path} (marked incomplete); "
                       "re-run the same command to resume", style="yellow")
             raise typer.Exit(EXIT_INTERRUPTED) from None
+        except InsertionctlError as e:  # a Ray cluster that cannot be joined, a worker lost again and again
+            _fail(e)
     c = s.counts
     note = "up to date, nothing to do" if s.ran == 0 else f"{s.ran} iterations simulated in {s.seconds:.1f} s"
     out.print(f"{spec.name}: {s.samples} samples ({c['high']} high, {c['low']} low, {c['unlabeled']} unlabeled), "
@@ -458,6 +465,10 @@ def eval_cmd(
     bounded: bool = typer.Option(False, "--bounded", help="A learned policy keeps to the region the task's localization "
                                                           "error allows, and a trial that leaves it stops as a failure."),
     cell: str = typer.Option(None, "--cell", help=CELL_HELP + " Default: sim, with the network's cameras."),
+    workers: int = typer.Option(None, "--workers", min=1, help=WORKERS_HELP.format(local=1) + " Fresh grasps only: "
+                                                                 "carry's trials run one after another."),
+    executor: str = typer.Option("local", "--executor", help=EXECUTOR_HELP),
+    ray_address: str = typer.Option(None, "--ray-address", help=RAY_ADDRESS_HELP),
 ) -> None:
     """The paper's test procedure: N consecutive trials of Algorithm 2 from random targets.
 
@@ -469,6 +480,7 @@ def eval_cmd(
     from insertionctl.learn.checkpoint import CheckpointError
 
     _check_seed(seed)
+    ex = executor_or_exit(executor, workers, ray_address)
     if out_dir is not None:
         _check(check_out_folder, out_dir)
     spec = _load_or_exit(task)
@@ -483,9 +495,15 @@ def eval_cmd(
     cell_file = None if cell is None else load_cell_or_exit(cell)
     try:  # every check (and loading the network) before the folder, its lock or the progress bar
         evaluation = prepare_evaluation(EvalConfig(spec, policy, trials, seed, out_dir, checkpoint, record, regrasp,
-                                                   insert_only=insert_only, grasp=grasp, bounded=bounded, cell=cell_file))
+                                                   insert_only=insert_only, grasp=grasp, bounded=bounded, cell=cell_file,
+                                                   executor=ex))
     except (CheckpointError, BadInput) as e:  # anything else is a bug: its traceback, exit 1
         _bad(str(e))
+    if evaluation.parallel:
+        connect_or_exit(ex)
+    elif ex.is_ray or (ex.workers or 1) > 1:
+        err.print("--grasp carry: each trial starts with the grip the last one left, so the trials run one after "
+                  "another, here", style="yellow")
     word = "completed" if len(spec.steps) > 1 and not insert_only else "inserted"
     with stage_progress(f"eval {spec.name} {policy}", trials, err) as bar:
         ok = {"n": 0, "s": 0}
@@ -506,6 +524,8 @@ def eval_cmd(
         except KeyboardInterrupt:
             err.print(f"interrupted: finished trials kept in {out_dir}/trials.jsonl; re-run to resume", style="yellow")
             raise typer.Exit(EXIT_INTERRUPTED) from None
+        except InsertionctlError as e:  # a Ray cluster that cannot be joined, a worker lost again and again
+            _fail(e)
     _print_summary(s, word)
     out.print(f"wrote {out_dir}/trials.jsonl, summary.json, table.md" + (", goals/*.png" if "steps" in s else "")
               + (", episodes/*.gif" if record else ""))
@@ -583,11 +603,17 @@ def run(
     dry_run: bool = typer.Option(False, "--dry-run", help="Print the plan only."),
     force: list[str] = typer.Option(None, "--force", help="Re-run this stage (collect, train, eval) and what follows."),
     cell: str = typer.Option(None, "--cell", help=CELL_HELP),
+    workers: int = typer.Option(None, "--workers", min=1, help="Workers per collect and eval stage (default: the "
+                                                               "recipe's collect.workers and eval.workers here, one per "
+                                                               "cluster CPU with ray)."),
+    executor: str = typer.Option("local", "--executor", help=EXECUTOR_HELP),
+    ray_address: str = typer.Option(None, "--ray-address", help=RAY_ADDRESS_HELP),
 ) -> None:
     """Compile spec + recipe into stages (collect -> train -> eval), reuse the up-to-date ones, run the rest.
 
     Several tasks (`run tasks/*.yaml`) and training seeds (`--seeds 0,1`) run one after the
-    other, each in its own folder; every plan is checked before the first stage runs."""
+    other, each in its own folder; every plan is checked before the first stage runs. With
+    --executor ray they run at once on the cluster, each stage as soon as its inputs are made."""
     from rich.table import Table
 
     from insertionctl.pipeline import STAGE_KINDS, execute, plan, run_targets
@@ -596,6 +622,12 @@ def run(
     if not given:
         err.print("give a task file or --task NAME", style="red")
         raise typer.Exit(EXIT_SPEC)
+    from insertionctl.executor import make_executor
+
+    try:
+        ex = make_executor(executor, workers, ray_address)  # workers None: the recipe's, or the cluster's CPUs
+    except BadInput as e:
+        _bad(str(e))
     specs = [_load_or_exit(g) for g in given]
     r = _load_recipe_or_exit(recipe)
     cell_file = None if cell is None else load_cell_or_exit(cell)
@@ -623,15 +655,18 @@ def run(
         out.print(t)
     if dry_run:
         return
+    connect_or_exit(ex)
 
     def progress_factory(label, total):
         return stage_progress(label, total, err, remaining=False)
 
     done = []
     try:
-        for target, stages in plans:
+        if ex.is_ray:
+            done = _run_on_cluster(plans, cell_file, ex)
+        for target, stages in ([] if ex.is_ray else plans):
             with folder_lock(target.folder):
-                done.append((target, execute(target.spec, target.recipe, stages, out, progress_factory, cell_file)))
+                done.append((target, execute(target.spec, target.recipe, stages, out, progress_factory, cell_file, ex)))
     except InsertionctlError as e:  # what a stage finds wrong in its inputs, a busy folder, an unreachable cell
         _fail(e)
     except KeyboardInterrupt:
@@ -650,3 +685,16 @@ def run(
                     s = None
             if s:
                 _print_summary(s, "completed" if "steps" in s else "inserted")
+
+
+def _run_on_cluster(plans, cell_file, ex):
+    """Every plan's stages at once on the Ray cluster, each target's folder held throughout."""
+    import contextlib
+
+    from insertionctl.progress import SharedProgress
+    from insertionctl.run_graph import execute_all
+
+    with contextlib.ExitStack() as held, SharedProgress(err) as bars:
+        for target, _ in plans:
+            held.enter_context(folder_lock(target.folder))
+        return execute_all(plans, out, bars.stage, cell_file, ex)

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from insertionctl.executor import Executor
 from insertionctl.files import BadInput, folder_lock, write_json
 from insertionctl.layout import DATASET, POLICY, RunLayout
 from insertionctl.learn.recipe import Recipe
@@ -222,6 +223,14 @@ class RunContext:
     stages: dict  # name -> Stage, for the folders of the stages a stage reads
     progress: Callable  # (label, total) -> a `progress.stage_progress`-like context manager
     cell: object = None  # cellfile.CellFile, or None: the simulated cell
+    executor: Executor = Executor("local", None)  # workers None: the recipe's
+
+    def executor_for(self, recipe_workers: int) -> Executor:
+        """Where a stage's jobs run: the recipe's worker count locally unless the command gave
+        one; on Ray, the command's count or one per cluster CPU."""
+        if self.executor.is_ray or self.executor.workers is not None:
+            return self.executor
+        return Executor("local", recipe_workers)
 
 
 def _run_collect(s: Stage, ctx: RunContext) -> dict:
@@ -232,8 +241,9 @@ def _run_collect(s: Stage, ctx: RunContext) -> dict:
     size, supersample = s.settings["image_size"], s.settings["supersample"]
     config = SimConfig(cameras=CameraConfig(**s.settings["camera"], size=size, supersample=supersample)) \
         if ctx.cell is None else cell_config(ctx.cell, size=size, supersample=supersample)
-    cs = CollectSettings(s.settings["iterations"], s.settings["unlabeled"], s.settings["seed"], ctx.recipe.collect.workers,
-                         config)
+    ex = ctx.executor_for(ctx.recipe.collect.workers)
+    cs = CollectSettings(s.settings["iterations"], s.settings["unlabeled"], s.settings["seed"], ex.workers or 1, config,
+                         ex)
     with ctx.progress(f"collect {s.spec.name}", None) as bar:
         try:
             summary = collect(s.spec, s.folder, cs, on_start=lambda todo, total: bar.start(todo),
@@ -248,8 +258,15 @@ def _run_train(s: Stage, ctx: RunContext) -> dict:
 
     recipe = ctx.recipe
     datasets = tuple(ctx.stages[n].folder / DATASET for n in s.needs)
-    trainer = prepare_training(TrainConfig(recipe, datasets, s.folder, init=recipe.init and Path(recipe.init)))
-    with ctx.progress(f"train {'+'.join(s.settings['tasks'])}", recipe.train.steps) as bar:
+    config = TrainConfig(recipe, datasets, s.folder, init=recipe.init and Path(recipe.init))
+    label = f"train {'+'.join(s.settings['tasks'])}"
+    if ctx.executor.is_ray:  # on a cluster node, with the CPUs (and GPU) it declares
+        from insertionctl.executor.ray_train import train_on_cluster
+
+        with ctx.progress(label, recipe.train.steps) as bar:
+            return {"validation": train_on_cluster(ctx.executor, config, lambda step: bar.update(step))}
+    trainer = prepare_training(config)
+    with ctx.progress(label, recipe.train.steps) as bar:
         result = trainer.fit(lambda row: bar.update(row["step"]))
     return {"validation": result.validation}
 
@@ -261,7 +278,7 @@ def _run_eval(s: Stage, ctx: RunContext) -> dict:
     ck = ctx.stages["train"].folder if "train" in s.needs else None  # its policy.json (checkpoint.pt before policies)
     config = EvalConfig(ctx.spec, policy, s.settings["trials"], s.settings["seed"], s.folder, ck, s.settings["record"],
                         regrasp=ev.regrasp, insert_only=ev.insert_only, grasp=ev.grasp,
-                        bounded=s.settings.get("bounded", False), cell=ctx.cell)
+                        bounded=s.settings.get("bounded", False), cell=ctx.cell, executor=ctx.executor_for(ev.workers))
     evaluation = prepare_evaluation(config)
     with ctx.progress(f"eval {ctx.spec.name} {policy}", s.settings["trials"]) as bar:
         summary = evaluation.run(lambda t: bar.advance())
@@ -281,20 +298,22 @@ STAGE_KINDS = {k.name: k for k in (StageKind("collect", DATASET, _run_collect), 
                                    StageKind("eval", "summary.json", _run_eval))}
 
 
-def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progress_factory, cell=None) -> list[dict]:
+def run_stage(s: Stage, ctx: RunContext, console, prefix: str = "") -> dict:
+    """One stage (reused, or run and marked done); its row for the report."""
+    started = time.time()
+    if s.status == "reuse":
+        return {"stage": s.name, "status": "reused", "seconds": 0.0}
+    _prepare_folder(s)
+    extra = STAGE_KINDS[s.kind].run(s, ctx)
+    _mark_done(s, s.spec or ctx.spec, ctx.recipe, started, extra)
+    console.print(f"{prefix}{s.name}: done in {time.time() - started:.0f} s")
+    return {"stage": s.name, "status": "ran", "seconds": time.time() - started, **extra}
+
+
+def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progress_factory, cell=None,
+            executor: Executor = Executor("local", None)) -> list[dict]:
     """Run every stage not marked reuse, in order, on `cell` (as `plan`). Returns one row per
     stage for the report. `progress_factory(label, total)` gives a `progress.stage_progress`-like
     context manager per stage."""
-    ctx = RunContext(spec, recipe, {s.name: s for s in stages}, progress_factory, cell)
-    rows = []
-    for s in stages:
-        started = time.time()
-        if s.status == "reuse":
-            rows.append({"stage": s.name, "status": "reused", "seconds": 0.0})
-            continue
-        _prepare_folder(s)
-        extra = STAGE_KINDS[s.kind].run(s, ctx)
-        _mark_done(s, s.spec or spec, recipe, started, extra)
-        rows.append({"stage": s.name, "status": "ran", "seconds": time.time() - started, **extra})
-        console.print(f"{s.name}: done in {time.time() - started:.0f} s")
-    return rows
+    ctx = RunContext(spec, recipe, {s.name: s for s in stages}, progress_factory, cell, executor)
+    return [run_stage(s, ctx, console) for s in stages]

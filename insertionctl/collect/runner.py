@@ -1,5 +1,6 @@
-"""Collect a dataset: plan the iterations, run the missing ones on W worker processes, write
-each as a shard, then assemble `dataset.h5` from the shards.
+"""Collect a dataset: plan the iterations, run the missing ones on the executor's workers
+(local processes or a Ray cluster), write each as a shard, then assemble `dataset.h5` from
+the shards.
 
 Every iteration depends only on (seed, family, index), so the dataset is the same for any
 worker count and a resumed run ends where an uninterrupted one would. The unit of loss on a
@@ -9,10 +10,7 @@ marked incomplete, and the next run resumes from the shards.
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import platform
-import signal
-import threading
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -24,6 +22,7 @@ from insertionctl.collect import shards
 from insertionctl.collect.dataset import FORMAT_VERSION, DatasetError, open_dataset, write_dataset
 from insertionctl.collect.episode import IterationRecord, run_iteration
 from insertionctl.collect.targets import GOAL, KINDS, LABELED, UNLABELED, goal_plan, labeled_plan, unlabeled_iterations, unlabeled_plan
+from insertionctl.executor import Executor, worker_pool
 from insertionctl.files import BadInput, folder_lock
 from insertionctl.layout import DATASET
 from insertionctl.robot.camera_rig import camera_poses_in_tcp, intrinsics
@@ -37,8 +36,13 @@ class CollectSettings:
     iterations: int
     unlabeled: int  # samples
     seed: int = 0
-    workers: int = 1
+    workers: int = 1  # local worker processes, where no `executor` is given
     cell: CellConfig = field(default_factory=SimConfig)  # the simulated cell, or a real one
+    executor: Executor | None = None  # None: `workers` local processes
+
+    def __post_init__(self):
+        if self.executor is None:
+            object.__setattr__(self, "executor", Executor("local", self.workers))
 
 
 @dataclass
@@ -107,56 +111,36 @@ def _plan(spec: TaskSpec, final, seed: int, family: int, index: int):
     return {LABELED: labeled_plan, UNLABELED: unlabeled_plan, GOAL: goal_plan}[family](spec, final, seed, index)
 
 
-# ------------------------------------------------------------------ worker processes
-_worker: dict = {}
+# ------------------------------------------------------------------ workers
+class _Collector:
+    """A worker's state: its own cell, rebuilt after an unstable iteration."""
+
+    def __init__(self, spec: TaskSpec, config: CellConfig, seed: int):
+        self.spec, self.config, self.seed = spec, config, seed
+        self.cell: Cell = open_cell(spec, config)
+
+    def close(self) -> None:
+        self.cell.close()
 
 
-def _worker_init(spec: TaskSpec, cell: CellConfig, seed: int, folder: str, ignore_sigint: bool = False) -> None:
-    if ignore_sigint:  # a terminal's Ctrl-C reaches the pool too: the driver alone stops it, by terminate()
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _worker.update(spec=spec, config=cell, seed=seed, folder=Path(folder), cell=open_cell(spec, cell))
-
-
-def _worker_job(job: tuple[int, int]) -> tuple[int, int, int, str]:
-    cell: Cell = _worker["cell"]
-    record = run_iteration(cell, _plan(cell.spec, cell.final_pose, _worker["seed"], *job))
+def _collect_job(worker: _Collector, job: tuple[int, int]) -> IterationRecord:
+    cell = worker.cell
+    record = run_iteration(cell, _plan(cell.spec, cell.final_pose, worker.seed, *job))
     if record.unstable:  # start the next iteration from a fresh simulation
         cell.close()
-        _worker["cell"] = open_cell(_worker["spec"], _worker["config"])
-    shards.write_shard(_worker["folder"], record)
-    return job[0], job[1], record.size, record.unstable
+        worker.cell = open_cell(worker.spec, worker.config)
+    return record
 
 
 def _run_jobs(spec, settings, folder: Path, jobs, progress) -> None:
+    """Simulate `jobs` on the executor's workers; the shards are written here, by the driver,
+    as each iteration comes back (whichever worker, process or machine ran it)."""
     if not jobs:
         return
-    if settings.workers <= 1:
-        _worker_init(spec, settings.cell, settings.seed, str(folder))
-        try:
-            for job in jobs:
-                progress(*_worker_job(job))
-        finally:
-            _worker.pop("cell").close()
-        return
-    ctx = mp.get_context("spawn")  # no PyBullet or torch state shared across a fork
-    # workers start with SIGINT ignored (inherited across exec), so none is hit before its initializer runs
-    main = threading.current_thread() is threading.main_thread()  # only the main thread may set handlers
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-    try:
-        pool = ctx.Pool(min(settings.workers, len(jobs)), initializer=_worker_init,
-                        initargs=(spec, settings.cell, settings.seed, str(folder), True))
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
-    try:
-        for result in pool.imap_unordered(_worker_job, jobs):
-            progress(*result)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
+    with worker_pool(settings.executor, _Collector, (spec, settings.cell, settings.seed), len(jobs)) as pool:
+        for record in pool.imap_unordered(_collect_job, jobs):
+            shards.write_shard(folder, record)
+            progress(record.family, record.index, record.size, record.unstable)
 
 
 # ------------------------------------------------------------------ assembly
@@ -224,8 +208,12 @@ def collect(spec: TaskSpec, out: Path, settings: CollectSettings, on_progress=No
     Raises `shards.ShardError` for a folder made with other settings, `CollectionInterrupted`
     (holding the summary of the partial dataset it wrote) on Ctrl-C, `files.FolderBusy` while
     another process collects into `out`; `files.BadInput` for several workers on a real cell."""
-    if isinstance(settings.cell, RealConfig) and settings.workers > 1:
-        raise BadInput(f"--workers: a real cell has one arm, so it collects with one worker (got {settings.workers})")
+    if isinstance(settings.cell, RealConfig):
+        if settings.executor.is_ray:
+            raise BadInput("--executor ray: a real cell has one arm, so it collects here, with one worker")
+        if settings.executor.workers > 1:
+            raise BadInput(f"--workers: a real cell has one arm, so it collects with one worker "
+                           f"(got {settings.executor.workers})")
     with folder_lock(Path(out)):
         return _collect(spec, Path(out), settings, on_progress, on_start)
 

@@ -31,7 +31,8 @@ class EpisodeRecorder:
             panels.append(np.asarray(Image.fromarray(ov).resize((int(ov.shape[1] * w / ov.shape[0]), w))))
         self.frames.append(np.concatenate(panels, axis=1))
 
-    def save(self, path: Path, frame_s: float) -> Path | None:
+    def gif(self, frame_s: float) -> bytes | None:
+        """The frames so far as one GIF (None if there are none), and start afresh."""
         if not self.frames:
             return None
         from PIL import Image
@@ -39,6 +40,12 @@ class EpisodeRecorder:
         images = [Image.fromarray(f) for f in self.frames]
         buf = io.BytesIO()
         images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 * frame_s), loop=0)
-        write_atomic(Path(path), buf.getvalue())
         self.frames = []
+        return buf.getvalue()
+
+    def save(self, path: Path, frame_s: float) -> Path | None:
+        data = self.gif(frame_s)
+        if data is None:
+            return None
+        write_atomic(Path(path), data)
         return Path(path)

@@ -9,6 +9,7 @@ from pathlib import Path
 from insertionctl.cellfile import cell_key
 from insertionctl.evaluate.report import write_summary
 from insertionctl.evaluate.trials import GRASP_MODES, run_trials
+from insertionctl.executor import LOCAL, Executor
 from insertionctl.files import BadInput, check_out_folder, folder_lock, write_json
 from insertionctl.spec.fingerprint import spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
@@ -47,15 +48,16 @@ def build_policy(name: str, cell, model=None, goal=None, bounded: bool = False):
 
 def evaluate(spec: TaskSpec, policy_name: str, trials: int, seed: int, out: Path, checkpoint: Path | None = None,
              record: int = 0, regrasp: bool = False, progress=None, device: str = "cpu", insert_only: bool = False,
-             grasp: str | None = None, bounded: bool = False, cell=None) -> dict:
+             grasp: str | None = None, bounded: bool = False, cell=None, executor: Executor = LOCAL) -> dict:
     """N trials of one policy, on `cell` (a `cellfile.CellFile`; default: the simulated cell
     with the network's cameras). A multi-step task runs its whole sequence (insert, then the
     turns, switched by image similarity) unless `insert_only`. `grasp`: fresh or carry
-    (default: the spec's `evaluation.grasp`); `regrasp` (after a failure) needs carry.
+    (default: the spec's `evaluation.grasp`); `regrasp` (after a failure) needs carry. On an
+    `executor` with several workers, fresh-grasp trials run on them; carry's stay sequential.
     = `prepare_evaluation(EvalConfig(...)).run(progress)`: everything is checked before `out`
     is touched. `files.FolderBusy` while another process evaluates into `out`."""
     return prepare_evaluation(EvalConfig(spec, policy_name, trials, seed, Path(out), checkpoint, record, regrasp, device,
-                                         insert_only, grasp, bounded, cell)).run(progress)
+                                         insert_only, grasp, bounded, cell, executor)).run(progress)
 
 
 @dataclass
@@ -76,6 +78,12 @@ class Evaluation:
     meta: dict
     bounded: bool = False
     cell: object = None  # cellfile.CellFile, or None: the simulated cell
+    executor: Executor = LOCAL
+
+    @property
+    def parallel(self) -> bool:
+        """Trials spread over workers: fresh grasps only (carry's depend on the previous trial)."""
+        return self.grasp == "fresh" and (self.executor.is_ray or (self.executor.workers or 1) > 1)
 
     def run(self, progress=None) -> dict:
         with folder_lock(self.out):
@@ -95,6 +103,13 @@ class Evaluation:
         camera = model.camera_config() if model is not None else CameraConfig()
         config = SimConfig(cameras=camera) if self.cell is None else \
             cell_config(self.cell, size=camera.size, supersample=camera.supersample)
+        if self.parallel:
+            from insertionctl.evaluate.parallel import TrialSetup, model_files, run_fresh_trials
+
+            setup = TrialSetup(spec, config, needs_cameras, self.policy_name, self.seed, self.record, model_files(model),
+                               "cpu" if model is None else str(model.device), self.bounded, self.sequence)
+            rows = run_fresh_trials(self.executor, setup, self.trials, out, progress)
+            return self._summary(meta, rows, started)
         with open_cell(spec, config, cameras=needs_cameras) as cell:
             goals = None
             if self.sequence:
@@ -106,6 +121,10 @@ class Evaluation:
             runner = _sequence_runner(cell.spec, goals, model) if self.sequence else None
             rows = run_trials(cell, policy, self.trials, self.seed, out, self.regrasp, progress, self.record, runner,
                               self.grasp)
+        return self._summary(meta, rows, started)
+
+    def _summary(self, meta: dict, rows: list[dict], started: float) -> dict:
+        spec, out = self.spec, self.out
         meta["wall_s"] = time.time() - started
         if not self.sequence:
             return write_summary(out, meta, rows)
@@ -133,6 +152,7 @@ class EvalConfig:
     grasp: str | None = None  # None: the spec's evaluation.grasp
     bounded: bool = False
     cell: object = None  # cellfile.CellFile; None: the simulated cell with the network's cameras
+    executor: Executor = LOCAL  # where fresh-grasp trials run
 
 
 def prepare_evaluation(config: EvalConfig) -> Evaluation:
@@ -161,6 +181,9 @@ def prepare_evaluation(config: EvalConfig) -> Evaluation:
     if features and checkpoint is None:
         raise BadInput(f"{spec.source or spec.name}: execution.similarity: 'features' needs a trained network; "
                        "evaluate a learned --policy with its --checkpoint, or use similarity ncc")
+    executor = c.executor
+    if cell is not None and cell.backend != "sim" and (executor.is_ray or (executor.workers or 1) > 1):
+        raise BadInput(f"--cell {cell.source}: a real cell has one arm, so its trials run here, one after another")
     check_out_folder(out)
     model = None
     if checkpoint is not None and (policy_name in LEARNED or features):
@@ -176,7 +199,7 @@ def prepare_evaluation(config: EvalConfig) -> Evaluation:
             "cell": None if cell is None else cell_key(cell)}
     _check_resume(out, meta)
     return Evaluation(spec, policy_name, trials, seed, out, model, record, regrasp, grasp, sequence, meta,
-                      meta["bounded"], cell)
+                      meta["bounded"], cell, executor)
 
 
 def _check_cameras(cell, model) -> None:

@@ -191,6 +191,18 @@ def read_trials(path: Path) -> list[dict]:
     return rows
 
 
+def resume_trials(path: Path) -> list[dict]:
+    """The whole trials already in `path`, rewritten without a torn tail."""
+    rows = read_trials(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("".join(dumps_json(r) + "\n" for r in rows))
+    return rows
+
+
+def episode_path(out: Path, trial: int, success: bool) -> Path:
+    return Path(out) / "episodes" / f"trial_{trial:03d}_{'ok' if success else 'fail'}.gif"
+
+
 def append_trial(path: Path, row: dict) -> None:
     import os
 
@@ -216,10 +228,7 @@ def run_trials(cell: Cell, policy, trials: int, seed: int, out: Path | None, reg
     if grasp not in GRASP_MODES:
         raise ValueError(f"grasp: {grasp!r} is not fresh or carry")
     path = None if out is None else Path(out) / "trials.jsonl"
-    rows = read_trials(path) if path is not None else []
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text("".join(dumps_json(r) + "\n" for r in rows))  # drop a torn tail
+    rows = resume_trials(path) if path is not None else []
     grip = _grip_from(rows[-1]["grip"]) if rows else trial_grip(cell, seed, 0)
     for i in range(len(rows), trials):
         if grasp == "fresh":
@@ -231,8 +240,7 @@ def run_trials(cell: Cell, policy, trials: int, seed: int, out: Path | None, reg
             recorder = EpisodeRecorder(cell)
         t = (runner or run_trial)(cell, policy, i, seed, grip, recorder)
         if recorder is not None:
-            recorder.save(Path(out) / "episodes" / f"trial_{i:03d}_{'ok' if t.success else 'fail'}.gif",
-                          cell.spec.execution.step_period)
+            recorder.save(episode_path(out, i, t.success), cell.spec.execution.step_period)
         row = t.as_dict()
         rows.append(row)
         if path is not None:

@@ -112,6 +112,8 @@ class EvalDoc(_Doc):
                                                                        "previous trial's (eval --grasp; default: the task's).")
     regrasp: bool = Field(False, description="With grasp carry: re-grasp after a failed trial (eval --regrasp).")
     insert_only: bool = Field(False, description="A multi-step task runs its insert step only (eval --insert-only).")
+    workers: int = Field(1, ge=1, description="Worker processes for fresh-grasp trials (eval --workers); carry's run "
+                                              "one after another.")
 
     @model_validator(mode="after")
     def _regrasp_needs_carry(self) -> "EvalDoc":
@@ -141,6 +143,7 @@ class EvalPlan:
     grasp: str | None = None  # None: the task's evaluation.grasp
     regrasp: bool = False
     insert_only: bool = False
+    workers: int = 1
 
 
 @dataclass(frozen=True)
@@ -227,5 +230,6 @@ def load_recipe(path: str | Path) -> Recipe:
     v = doc.eval
     return Recipe(doc.name, doc.description, tuple(doc.tasks), doc.hold_out, train,
                   CollectPlan(c.iterations, c.unlabeled, c.workers, c.image_size, c.supersample),
-                  EvalPlan(tuple(v.policies), v.trials, v.seed, v.record, v.bounded, v.grasp, v.regrasp, v.insert_only),
+                  EvalPlan(tuple(v.policies), v.trials, v.seed, v.record, v.bounded, v.grasp, v.regrasp, v.insert_only,
+                           v.workers),
                   str(path), t.init)

@@ -84,13 +84,15 @@ class TrainConfig:
     device: str | None = None  # None: the recipe's
     init: Path | None = None  # fine-tune from this trained network
     restart: bool = False  # ignore a checkpoint already in `out`
+    # where a cluster worker trains on copies: each copy's path -> the path the checkpoint records
+    aliases: tuple[tuple[str, str], ...] = ()
 
 
 def prepare_training(config: TrainConfig) -> Trainer:
     """The trainer, resumed from `out`'s checkpoint unless `restart` (it then replaces that
     checkpoint at its first save, under the folder's lock, so a refused second process destroys
     nothing). CheckpointError, DatasetError or BadInput, one line, for what it cannot use."""
-    trainer = Trainer(config.recipe, list(config.datasets), config.out, config.device, config.init)
+    trainer = Trainer(config.recipe, list(config.datasets), config.out, config.device, config.init, dict(config.aliases))
     if not config.restart:
         trainer.resume()
     return trainer
@@ -105,8 +107,9 @@ def _fingerprint(recipe: Recipe, data: TrainingData) -> str:
 
 class Trainer:
     def __init__(self, recipe: Recipe, dataset_paths: list[Path], out: Path, device: str | None = None,
-                 init: Path | None = None):
+                 init: Path | None = None, aliases: dict[str, str] | None = None):
         self.recipe = recipe
+        self.aliases = aliases or {}
         self.t = t = recipe.train
         self.out = Path(out)
         self.device = pick_device(device or t.device)
@@ -145,7 +148,7 @@ class Trainer:
             "normalization": self.data.norm.to_dict(),
             "recipe": self.recipe.as_dict(),
             "fingerprint": self.fingerprint,
-            "datasets": [{"path": str(ds.path), "task": task, "spec_hash": ds.attrs.get("spec_hash"), "fingerprint": fp}
+            "datasets": [{"path": self._recorded(ds.path), "task": task, "spec_hash": ds.attrs.get("spec_hash"), "fingerprint": fp}
                          for ds, task, fp in zip(self.data.datasets, self.data.tasks, self.data.fingerprints)],
             "goals": {task: {"images": img, "wrench": w} for task, img, w in zip(self.data.tasks, self.goal[0], self.goal[1])},
             "rng": json.dumps(self.rng.bit_generator.state),
@@ -154,6 +157,9 @@ class Trainer:
             "validation": json.dumps(self.validation),
             "init": json.dumps(self.init),
         }
+
+    def _recorded(self, path: Path) -> str:
+        return self.aliases.get(str(path), str(path))
 
     def _load_init(self, path: Path) -> None:
         """Fine-tuning: start from a pretrained network's weights (both encoders) and keep its
@@ -174,7 +180,7 @@ class Trainer:
         check_weights(path, self.model.state_dict(), ck["model"])
         self.model.load_state_dict(ck["model"])
         self.data.norm = Normalization.from_dict(ck["normalization"])
-        self.init = {"path": str(path), "fingerprint": ck.get("fingerprint"), "tasks": [d["task"] for d in ck["datasets"]]}
+        self.init = {"path": self._recorded(path), "fingerprint": ck.get("fingerprint"), "tasks": [d["task"] for d in ck["datasets"]]}
 
     def resume(self) -> int:
         """Continue from `out/checkpoint.pt` when it was made by this recipe on these data."""

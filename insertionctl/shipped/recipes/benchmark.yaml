@@ -23,3 +23,4 @@ collect:
 eval:
   policies: [default, spiral, oracle]
   trials: 200
+  workers: 2

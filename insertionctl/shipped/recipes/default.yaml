@@ -15,3 +15,5 @@ train:
   augment: {regression: 1.0, erase: 0.0, random_conv: 0.0}
 collect:
   workers: 2
+eval:
+  workers: 2
