@@ -108,6 +108,37 @@ def driver_costs(folder: Path) -> tuple[float, float]:
     return per_shard, per_row
 
 
+def projection(rows, args, it_s, tr_s, per_shard, per_row) -> list[str]:
+    """What `run tasks/*.yaml --seeds 0,1 --recipe benchmark` would take on N 2-core machines,
+    from this run's rates: every task's own iteration count, 3 policies x 200 trials, and one
+    training per target on a whole node."""
+    from insertionctl.spec import load_task
+    from insertionctl.spec.registry import list_tasks
+
+    ray2 = next(r for r in rows if r["name"].startswith("ray, 1 node"))
+    efficiency = (rows[0]["collect_s"] + rows[0]["eval_s"]) / (ray2["collect_s"] + ray2["eval_s"]) / 2
+    tasks = [load_task(p) for p in list_tasks()]
+    targets = 2 * len(tasks)
+    iterations = 2 * sum(t.collection.iterations for t in tasks)
+    trials = targets * 3 * 200
+    sim_cpu_s = iterations * it_s + trials * tr_s
+    train_s = targets * args.train_minutes * 60
+    out = ["", f"Projection for the {len(tasks)}-task, 2-seed benchmark ({targets} runs: {iterations} collection "
+           f"iterations, {trials} trials of three policies, {targets} trainings of {args.train_minutes:g} min on a "
+           f"2-core node), from the rates above, taking spiral trials for every policy (an upper bound: oracle and "
+           f"learned trials end sooner) and the measured 2-worker Ray efficiency of {efficiency:.2f}:", "",
+           "| 2-core machines | simulation | training | total |", "|---|---|---|---|"]
+    for n in (1, 2, 4, 8, 16, 32):
+        sim = sim_cpu_s / (2 * n * efficiency)
+        train = max(train_s / n, args.train_minutes * 60)  # a training is one node's work: the floor
+        out.append(f"| {n} | {sim / 3600:.1f} h | {train / 3600:.1f} h | {(sim + train) / 3600:.1f} h |")
+    out += ["", f"The driver writes {iterations} shards and {trials} trial rows in "
+            f"{iterations * per_shard + trials * per_row:.0f} s in all, so it is never the bottleneck at these sizes. "
+            f"It would be beyond about {it_s / per_shard:.0f} collecting workers, where shards arrive faster than it "
+            f"writes them ({1 / per_shard:.0f} per second)."]
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", default="square_peg")
@@ -115,6 +146,8 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--quick", action="store_true", help="30 iterations and 20 trials")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "scale.md")
+    ap.add_argument("--train-minutes", type=float, default=6.0,
+                    help="one default-recipe training on a 2-core node, for the projection (bench/train.py)")
     args = ap.parse_args()
     if args.quick:
         args.iterations, args.trials = 30, 20
@@ -164,8 +197,16 @@ def main() -> None:
               f"appends a trial row in {per_row * 1e3:.2f} ms, so one driver keeps up with about "
               f"{it_s / per_shard:.0f} collecting and {tr_s / per_row:.0f} evaluating workers before its writes "
               "become the bottleneck."]
+    lines += projection(rows, args, it_s, tr_s, per_shard, per_row)
     Console().print(table)
-    print("\n".join(lines[-1:]))
+    print("\n".join(lines[-12:]))
+    import json
+
+    raw = [{k: v for k, v in r.items() if k != "folder"} for r in rows]
+    (ROOT / "bench" / "results").mkdir(exist_ok=True)
+    (ROOT / "bench" / "results" / "scale.json").write_text(json.dumps(
+        {"args": {k: str(v) for k, v in vars(args).items()}, "rows": raw, "per_shard_s": per_shard,
+         "per_row_s": per_row, "shard_mb": shard_mb}, indent=2) + "\n")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("# Scaling collection and evaluation\n\n" + "\n".join(lines) + "\n")
     print(f"wrote {args.out}")

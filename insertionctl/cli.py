@@ -375,6 +375,9 @@ def train(
     device: str = typer.Option(None, "--device", help="auto, cpu or cuda (default: the recipe's)."),
     restart: bool = typer.Option(False, "--restart", help="Ignore an existing checkpoint in the output folder."),
     init: Path = typer.Option(None, "--init", help="Fine-tune: start from this pretrained checkpoint's weights."),
+    executor: str = typer.Option("local", "--executor", help="local: train here; ray: as one task on a Ray cluster node "
+                                                             "with the CPUs (and GPU) the recipe declares."),
+    ray_address: str = typer.Option(None, "--ray-address", help=RAY_ADDRESS_HELP),
 ) -> None:
     """Train the multi-objective network (contrastive + Delta + Relation) on collected data.
 
@@ -387,6 +390,7 @@ def train(
     from insertionctl.learn.checkpoint import CheckpointError
     from insertionctl.learn.trainer import TrainConfig, prepare_training, validation_table
 
+    ex = executor_or_exit(executor, None, ray_address)
     r = _load_recipe_or_exit(recipe)
     names = [n for n in (task.split(",") if task else list(r.tasks)) if n]
     if not names:
@@ -408,18 +412,21 @@ def train(
         _verify_dataset(ds)
     if steps:
         r = dataclasses.replace(r, train=dataclasses.replace(r.train, steps=steps))
+    config = TrainConfig(r, tuple(paths), out_dir, device, init, restart)
     try:
-        trainer = prepare_training(TrainConfig(r, tuple(paths), out_dir, device, init, restart))
+        trainer = prepare_training(config)
     except (CheckpointError, DatasetError, BadInput) as e:  # anything else is a bug: its traceback, exit 1
         _bad(str(e))
+    if ex.is_ray:
+        _train_on_cluster(ex, config, names, trainer.step)
+        return
     resumed = trainer.step
     t0 = trainer.step
     with stage_progress(f"train {'+'.join(names)} ({trainer.device.type})", r.train.steps, err) as bar:
         bar.start(r.train.steps, completed=t0)
 
         def on_step(row):
-            text = " ".join(f"{k[:5]} {row[k]:.3f}" for k in ("total", "delta", "relation", "contrastive") if k in row)
-            bar.update(row["step"], note=text)
+            bar.update(row["step"], note=_loss_note(row))
 
         try:
             result = trainer.fit(on_step)
@@ -435,6 +442,34 @@ def train(
     if result.validation:
         out.print(validation_table(result.validation).rstrip())
     out.print(f"wrote {out_dir}/policy.json, policy.safetensors, checkpoint.pt, losses.csv, losses.png, validation.json, validation.md")
+
+
+def _loss_note(row: dict) -> str:
+    return " ".join(f"{k[:5]} {row[k]:.3f}" for k in ("total", "delta", "relation", "contrastive") if k in row)
+
+
+def _train_on_cluster(ex, config, names, start: int) -> None:
+    """`train --executor ray`: the checks are done here; the steps run on a cluster node."""
+    from insertionctl.executor.ray_train import train_on_cluster
+    from insertionctl.learn.trainer import validation_table
+
+    connect_or_exit(ex)
+    steps = config.recipe.train.steps
+    with stage_progress(f"train {'+'.join(names)} (ray)", steps, err) as bar:
+        bar.start(steps, completed=start)
+        try:
+            validation = train_on_cluster(ex, config, lambda row: bar.update(row["step"], note=_loss_note(row)))
+        except KeyboardInterrupt:
+            err.print(f"interrupted: the cluster's training was stopped; {config.out} keeps its last checkpoint from "
+                      "before this run", style="yellow")
+            raise typer.Exit(EXIT_INTERRUPTED) from None
+        except InsertionctlError as e:
+            _fail(e)
+    out.print(f"trained {'+'.join(names)} on the Ray cluster: {steps} steps")
+    if validation:
+        out.print(validation_table(validation).rstrip())
+    out.print(f"wrote {config.out}/policy.json, policy.safetensors, checkpoint.pt, losses.csv, losses.png, "
+              "validation.json, validation.md")
 
 
 def _verify_dataset(ds) -> None:

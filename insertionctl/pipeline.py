@@ -224,13 +224,15 @@ class RunContext:
     progress: Callable  # (label, total) -> a `progress.stage_progress`-like context manager
     cell: object = None  # cellfile.CellFile, or None: the simulated cell
     executor: Executor = Executor("local", None)  # workers None: the recipe's
+    console: object = None  # where a stage's notes go
 
     def executor_for(self, recipe_workers: int) -> Executor:
         """Where a stage's jobs run: the recipe's worker count locally unless the command gave
-        one; on Ray, the command's count or one per cluster CPU."""
+        one (a real cell, one arm, takes one); on Ray, the command's count or one per CPU."""
         if self.executor.is_ray or self.executor.workers is not None:
             return self.executor
-        return Executor("local", recipe_workers)
+        real = self.cell is not None and self.cell.backend != "sim"
+        return Executor("local", 1 if real else recipe_workers)
 
 
 def _run_collect(s: Stage, ctx: RunContext) -> dict:
@@ -264,7 +266,7 @@ def _run_train(s: Stage, ctx: RunContext) -> dict:
         from insertionctl.executor.ray_train import train_on_cluster
 
         with ctx.progress(label, recipe.train.steps) as bar:
-            return {"validation": train_on_cluster(ctx.executor, config, lambda step: bar.update(step))}
+            return {"validation": train_on_cluster(ctx.executor, config, lambda row: bar.update(row["step"]))}
     trainer = prepare_training(config)
     with ctx.progress(label, recipe.train.steps) as bar:
         result = trainer.fit(lambda row: bar.update(row["step"]))
@@ -280,6 +282,10 @@ def _run_eval(s: Stage, ctx: RunContext) -> dict:
                         regrasp=ev.regrasp, insert_only=ev.insert_only, grasp=ev.grasp,
                         bounded=s.settings.get("bounded", False), cell=ctx.cell, executor=ctx.executor_for(ev.workers))
     evaluation = prepare_evaluation(config)
+    ex = config.executor
+    if not evaluation.parallel and (ex.is_ray or (ex.workers or 1) > 1) and ctx.console is not None:
+        ctx.console.print(f"eval:{policy}: grasp carry: each trial starts with the grip the last one left, so the "
+                          "trials run one after another, here")
     with ctx.progress(f"eval {ctx.spec.name} {policy}", s.settings["trials"]) as bar:
         summary = evaluation.run(lambda t: bar.advance())
     return {"summary": summary}
@@ -315,5 +321,5 @@ def execute(spec: TaskSpec, recipe: Recipe, stages: list[Stage], console, progre
     """Run every stage not marked reuse, in order, on `cell` (as `plan`). Returns one row per
     stage for the report. `progress_factory(label, total)` gives a `progress.stage_progress`-like
     context manager per stage."""
-    ctx = RunContext(spec, recipe, {s.name: s for s in stages}, progress_factory, cell, executor)
+    ctx = RunContext(spec, recipe, {s.name: s for s in stages}, progress_factory, cell, executor, console)
     return [run_stage(s, ctx, console) for s in stages]

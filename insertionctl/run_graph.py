@@ -34,7 +34,8 @@ def execute_all(plans, console, progress_factory, cell, executor: Executor) -> l
     order = []
     with ThreadPoolExecutor(max_workers=sum(len(stages) for _, stages in plans)) as pool:
         for i, (target, stages) in enumerate(plans):
-            ctx = RunContext(target.spec, target.recipe, {s.name: s for s in stages}, progress_factory, cell, executor)
+            ctx = RunContext(target.spec, target.recipe, {s.name: s for s in stages}, progress_factory, cell, executor,
+                             console)
             prefix = f"{target.folder}: " if len(plans) > 1 else ""
             for s in stages:
                 needs = [futures[(i, n)] for n in s.needs]

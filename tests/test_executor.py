@@ -89,3 +89,22 @@ def test_a_cluster_that_does_not_answer_exits_69_before_writing(tmp_path):
     lines = r.output.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"--ray-address 127.0.0.1:{port}: no Ray cluster answers there")
     assert not (tmp_path / "o").exists()
+
+
+def test_run_takes_the_recipes_worker_counts_unless_the_command_gives_one():
+    from insertionctl.executor import make_executor
+    from insertionctl.pipeline import RunContext
+
+    from insertionctl.cellfile import load_cell
+
+    def ctx(ex, cell=None):
+        return RunContext(spec=None, recipe=None, stages={}, progress=None, cell=cell, executor=ex)
+
+    assert ctx(make_executor("local")).executor_for(2) == Executor("local", 2)
+    assert ctx(make_executor("local", 3)).executor_for(2) == Executor("local", 3)
+    # the recipe's count is for simulations: a real arm runs one worker unless the command asks for more
+    ur5e = load_cell("ur5e_example")
+    assert ctx(make_executor("local"), ur5e).executor_for(2) == Executor("local", 1)
+    assert ctx(make_executor("local"), load_cell("sim")).executor_for(2) == Executor("local", 2)
+    if importlib.util.find_spec("ray") is not None:  # on a cluster: one worker per CPU unless told
+        assert ctx(make_executor("ray", None, "10.0.0.1:6379")).executor_for(2) == Executor("ray", None, "10.0.0.1:6379")

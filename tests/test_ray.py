@@ -51,9 +51,12 @@ def _kill_a_busy_worker() -> int | None:
 
 
 def test_collection_on_ray_is_the_local_dataset_even_after_a_worker_is_killed(tmp_path):
+    """The Ray run resumes a smaller local collection's shards, loses a worker mid-iteration,
+    and still ends with the bytes of one uninterrupted local run."""
     spec = load_task(resolve_task("square_peg"))
     cell = SimConfig(cameras=CameraConfig(size=32))
-    local = collect(spec, tmp_path / "local", CollectSettings(6, 10, seed=3, workers=1, cell=cell))
+    local = collect(spec, tmp_path / "local", CollectSettings(7, 10, seed=3, workers=1, cell=cell))
+    begun = collect(spec, tmp_path / "ray", CollectSettings(2, 10, seed=3, workers=1, cell=cell))
     seen, killed = [], []
 
     def progress(family, index, size, unstable):
@@ -61,10 +64,10 @@ def test_collection_on_ray_is_the_local_dataset_even_after_a_worker_is_killed(tm
         if len(seen) == 2:
             killed.append(_kill_a_busy_worker())
 
-    summary = collect(spec, tmp_path / "ray", CollectSettings(6, 10, seed=3, cell=cell, executor=RAY),
+    summary = collect(spec, tmp_path / "ray", CollectSettings(7, 10, seed=3, cell=cell, executor=RAY),
                       on_progress=progress)
     assert killed and killed[0] is not None, "no busy Ray worker was found to kill"
-    assert sorted(seen) == sorted(set(seen)) and len(seen) == summary.ran == local.ran  # each iteration once
+    assert sorted(seen) == sorted(set(seen)) and len(seen) == summary.ran == local.ran - begun.ran == 5  # each once
     assert (tmp_path / "ray" / "dataset.h5").read_bytes() == (tmp_path / "local" / "dataset.h5").read_bytes()
 
 
@@ -108,3 +111,9 @@ def test_run_on_ray_makes_the_local_run(tmp_path):
             assert (b / f).read_bytes() == (a / f).read_bytes(), f
     r = CliRunner().invoke(app, base + ["--out", str(tmp_path / "ray"), "--executor", "ray", "--dry-run"])
     assert r.exit_code == 0 and r.output.count("reuse") == 6, r.output
+    # the train command on the cluster: seed 0 is the recipe's own, so it makes seed 0's network
+    seed0 = tmp_path / "local" / "square_peg" / "seed0"
+    r = CliRunner().invoke(app, ["train", "--task", "square_peg", "--dataset", str(seed0 / "collect"), "--recipe",
+                                 str(recipe), "--out", str(tmp_path / "train"), "--executor", "ray"])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "train" / "policy.safetensors").read_bytes() == (seed0 / "train" / "policy.safetensors").read_bytes()

@@ -211,7 +211,7 @@ def collect(spec: TaskSpec, out: Path, settings: CollectSettings, on_progress=No
     if isinstance(settings.cell, RealConfig):
         if settings.executor.is_ray:
             raise BadInput("--executor ray: a real cell has one arm, so it collects here, with one worker")
-        if settings.executor.workers > 1:
+        if (settings.executor.workers or 1) > 1:
             raise BadInput(f"--workers: a real cell has one arm, so it collects with one worker "
                            f"(got {settings.executor.workers})")
     with folder_lock(Path(out)):

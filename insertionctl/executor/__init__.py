@@ -26,9 +26,9 @@ class ClusterUnavailable(InsertionctlError):
 
 @dataclass(frozen=True)
 class Executor:
-    """`local`: `workers` processes here (1: in this process). `ray`: a Ray cluster, joined at
-    `address` (default RAY_ADDRESS, else a local instance is started); `workers` None: one
-    per CPU the cluster has."""
+    """`local`: `workers` processes here (1: in this process; None: the caller's default). `ray`:
+    a Ray cluster, joined at `address` (default RAY_ADDRESS, else a local instance is started);
+    `workers` None: one per CPU the cluster has."""
 
     kind: str = "local"
     workers: int | None = 1
@@ -53,7 +53,7 @@ def make_executor(kind: str | None, workers: int | None = None, address: str | N
     if kind == "local":
         if address:
             raise BadInput("--ray-address: only with --executor ray")
-        return Executor("local", workers or 1)
+        return Executor("local", workers)  # None: the caller's default (a recipe's count, or 1)
     import importlib.util
 
     if importlib.util.find_spec("ray") is None:

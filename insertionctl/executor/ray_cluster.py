@@ -155,6 +155,8 @@ class RayPool:
                     raise unwrap(exc) from None
                 next_job(slot)
                 yield result
+        if pending:  # every job is run or the stage fails: none may be dropped
+            raise WorkerLost(f"{len(pending)} jobs were left with no Ray worker to run them")
         for slot in list(self.actors):
             self._stop(slot)
 

@@ -17,7 +17,7 @@ import ray
 
 from insertionctl.executor import Executor
 from insertionctl.executor.ray_cluster import CANCEL, connect, unwrap
-from insertionctl.files import LOCK_NAME, artifact_file, write_atomic
+from insertionctl.files import LOCK_NAME, artifact_file, folder_lock, write_atomic
 
 SKIP = (LOCK_NAME, "stage.started.json")  # the driver's own files in the stage folder
 
@@ -66,7 +66,7 @@ def _train(config, datasets: list[tuple[str, bytes]], init: tuple[str, str, byte
             (out / name).write_bytes(data)
         trainer = prepare_training(dataclasses.replace(config, datasets=tuple(paths), out=out, init=init_path,
                                                        aliases=tuple(aliases)))
-        result = trainer.fit(lambda row: progress.put_nowait(row["step"]))
+        result = trainer.fit(progress.put_nowait)
         return _folder_files(out), result.validation
     finally:
         shutil.rmtree(root, ignore_errors=True)
@@ -74,14 +74,20 @@ def _train(config, datasets: list[tuple[str, bytes]], init: tuple[str, str, byte
 
 def train_on_cluster(executor: Executor, config, on_step=None) -> dict:
     """Run `config` (a `trainer.TrainConfig`) as a Ray task and write what it made into
-    `config.out`; returns the validation errors. `on_step(step)` as steps are reported."""
+    `config.out`; returns the validation errors. `on_step(row)` as the task reports its steps
+    (the trainer's rows: step and losses). Interrupted, the task is stopped and keeps nothing."""
+    with folder_lock(Path(config.out)):  # as a local training holds it: one writer per folder
+        return _train_on_cluster(executor, config, on_step)
+
+
+def _train_on_cluster(executor: Executor, config, on_step) -> dict:
     from ray.util.queue import Empty, Queue
 
     connect(executor)
     recipe = config.recipe
     t = recipe.train
     cpus, gpus = resources(executor, t.threads, config.device or t.device)
-    # the task's torch uses the CPUs it was given; how many threads does not change what it trains
+    # the task's torch uses the CPUs it was given (threads are how, not what: no stage key holds them)
     recipe = dataclasses.replace(recipe, train=dataclasses.replace(t, threads=cpus))
     datasets = [(str(p), artifact_file(Path(p), "dataset.h5").read_bytes()) for p in config.datasets]
     init = None
@@ -99,9 +105,9 @@ def train_on_cluster(executor: Executor, config, on_step=None) -> dict:
                 raise KeyboardInterrupt
             ready, _ = ray.wait([ref], timeout=0.5)
             try:
-                for step in progress.get_nowait_batch(progress.qsize()):
+                for row in progress.get_nowait_batch(progress.qsize()):
                     if on_step is not None:
-                        on_step(step)
+                        on_step(row)
             except Empty:
                 pass
             if ready:
