@@ -118,17 +118,31 @@ class _Collector:
     def __init__(self, spec: TaskSpec, config: CellConfig, seed: int):
         self.spec, self.config, self.seed = spec, config, seed
         self.cell: Cell = open_cell(spec, config)
+        self.fresh = True  # no iteration has run on this cell yet
+
+    def renew(self) -> None:
+        self.cell.close()
+        self.cell = open_cell(self.spec, self.config)
+        self.fresh = True
 
     def close(self) -> None:
         self.cell.close()
 
 
 def _collect_job(worker: _Collector, job: tuple[int, int]) -> IterationRecord:
-    cell = worker.cell
-    record = run_iteration(cell, _plan(cell.spec, cell.final_pose, worker.seed, *job))
+    """One iteration. One that blows up on a cell that has run others is run again on a fresh
+    cell: the simulator keeps some contact state across resets, so a blow-up there may come
+    from the history, which depends on how the iterations were spread over workers (a goal
+    pose reset after 80 iterations penetrated 15 mm; on a fresh cell it did not). Only an
+    iteration unstable on a fresh cell is dropped, whichever worker ran it."""
+    plan = _plan(worker.cell.spec, worker.cell.final_pose, worker.seed, *job)
+    record = run_iteration(worker.cell, plan)
+    if record.unstable and not worker.fresh:
+        worker.renew()
+        record = run_iteration(worker.cell, plan)
+    worker.fresh = False
     if record.unstable:  # start the next iteration from a fresh simulation
-        cell.close()
-        worker.cell = open_cell(worker.spec, worker.config)
+        worker.renew()
     return record
 
 
