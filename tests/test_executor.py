@@ -26,8 +26,8 @@ def test_local_workers_give_the_trials_of_a_sequential_run(tmp_path):
     """Two worker processes run the trials out of order; the file is the sequential one, byte
     for byte, and the recorded trial's GIF is there under the same name."""
     spec = load_task(resolve_task("square_peg"))
-    one = evaluate(spec, "spiral", 3, 4, tmp_path / "one", record=1)
-    two = evaluate(spec, "spiral", 3, 4, tmp_path / "two", record=1, executor=Executor("local", 2))
+    one = evaluate(spec, "oracle", 3, 4, tmp_path / "one", record=1)
+    two = evaluate(spec, "oracle", 3, 4, tmp_path / "two", record=1, executor=Executor("local", 2))
     assert (tmp_path / "one" / "trials.jsonl").read_bytes() == (tmp_path / "two" / "trials.jsonl").read_bytes()
     assert [r["trial"] for r in _rows(tmp_path / "two")] == [0, 1, 2]
     assert sorted(p.name for p in (tmp_path / "two" / "episodes").iterdir()) == \
@@ -38,16 +38,16 @@ def test_local_workers_give_the_trials_of_a_sequential_run(tmp_path):
 def test_parallel_trials_resume_an_interrupted_folder(tmp_path):
     """Trials already in the folder are kept; the workers run only the missing ones."""
     spec = load_task(resolve_task("square_peg"))
-    evaluate(spec, "straight", 3, 0, tmp_path / "ref")
-    evaluate(spec, "straight", 1, 0, tmp_path / "part")
+    evaluate(spec, "oracle", 3, 0, tmp_path / "ref")
+    evaluate(spec, "oracle", 1, 0, tmp_path / "part")
     first = (tmp_path / "part" / "trials.jsonl").read_text()
     (tmp_path / "part" / "trials.jsonl").write_text(first + '{"trial": 1, "tor')  # killed mid-write
-    evaluate(spec, "straight", 3, 0, tmp_path / "part", executor=Executor("local", 2))
+    evaluate(spec, "oracle", 3, 0, tmp_path / "part", executor=Executor("local", 2))
     assert (tmp_path / "part" / "trials.jsonl").read_bytes() == (tmp_path / "ref" / "trials.jsonl").read_bytes()
 
 
 def test_carry_stays_sequential_and_says_so(tmp_path):
-    r = runner.invoke(app, ["eval", "--task", "square_peg", "--policy", "straight", "--trials", "1", "--grasp", "carry",
+    r = runner.invoke(app, ["eval", "--task", "square_peg", "--policy", "oracle", "--trials", "1", "--grasp", "carry",
                             "--workers", "2", "--out", str(tmp_path / "e")])
     assert r.exit_code == 0, r.output
     assert "--grasp carry: each trial starts with the grip the last one left" in r.output
