@@ -657,12 +657,7 @@ def run(
     if not given:
         err.print("give a task file or --task NAME", style="red")
         raise typer.Exit(EXIT_SPEC)
-    from insertionctl.executor import make_executor
-
-    try:
-        ex = make_executor(executor, workers, ray_address)  # workers None: the recipe's, or the cluster's CPUs
-    except BadInput as e:
-        _bad(str(e))
+    ex = executor_or_exit(executor, workers, ray_address, local_default=None)  # None: the recipe's, or the cluster's CPUs
     specs = [_load_or_exit(g) for g in given]
     r = _load_recipe_or_exit(recipe)
     cell_file = None if cell is None else load_cell_or_exit(cell)

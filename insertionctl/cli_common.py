@@ -43,8 +43,9 @@ WORKERS_HELP = "Workers, each with its own simulation (default: {local} with --e
                "with ray)."
 
 
-def executor_or_exit(kind: str | None, workers: int | None, address: str | None, local_default: int = 1):
-    """The `executor.Executor` the options ask for, or the one-line reason it cannot be (exit 2)."""
+def executor_or_exit(kind: str | None, workers: int | None, address: str | None, local_default: int | None = 1):
+    """The `executor.Executor` the options ask for, or the one-line reason it cannot be (exit 2).
+    `local_default` None leaves a local worker count unset (`run`: the recipe's)."""
     from insertionctl.executor import make_executor
 
     try:

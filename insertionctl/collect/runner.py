@@ -132,9 +132,8 @@ class _Collector:
 def _collect_job(worker: _Collector, job: tuple[int, int]) -> IterationRecord:
     """One iteration. One that blows up on a cell that has run others is run again on a fresh
     cell: the simulator keeps some contact state across resets, so a blow-up there may come
-    from the history, which depends on how the iterations were spread over workers (a goal
-    pose reset after 80 iterations penetrated 15 mm; on a fresh cell it did not). Only an
-    iteration unstable on a fresh cell is dropped, whichever worker ran it."""
+    from the history, which depends on how the iterations were spread over workers
+    (docs/decisions/0004). Only an iteration unstable on a fresh cell is dropped."""
     plan = _plan(worker.cell.spec, worker.cell.final_pose, worker.seed, *job)
     record = run_iteration(worker.cell, plan)
     if record.unstable and not worker.fresh:
