@@ -11,6 +11,10 @@ window, the window minus the hole outline (its convex pieces, for a lobed hole) 
 window lies under the floor (absent for a through hole): a Box floor keeps the pin-on-floor
 contact box-exact. Posts stand on that floor.
 
+With `Socket.chamfer` c > 0, each window is cut by the hole pieces grown by c instead, and
+`geometry.chamfer` fills the board between the grown pieces and the true ones, floor to
+bevel; posts get bevelled tops.
+
 With `Socket.lock` set, the board's hole is a circle of radius lock radius + `lock_clearance`
 around the lock axis, `lock.lock_depth` deep; the keyway itself belongs to `lock.lock_parts`.
 """
@@ -21,6 +25,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from insertionctl.geometry.chamfer import bevelled_post, chamfer_parts, grown
 from insertionctl.geometry.compound import hole_pieces, post_outlines
 from insertionctl.geometry.lock import lock_depth
 from insertionctl.geometry.outline import DEFAULT_SEGMENTS, hole_outline, inradius, subtract_convex, transform
@@ -121,6 +126,10 @@ def _rect_polygon(r: Rect) -> np.ndarray:
     return np.array([[r[0], r[1]], [r[2], r[1]], [r[2], r[3]], [r[0], r[3]]])
 
 
+def _is_rectangle(outline) -> bool:
+    return isinstance(extrude(outline, 0.0, 1.0), Box)
+
+
 def socket_parts(board: Board, socket: Socket, lock_clearance: float = 0.0002,
                  segments: int | None = None) -> list[Part]:
     """Collision parts of the board with its holes, in the board frame (m).
@@ -133,17 +142,26 @@ def socket_parts(board: Board, socket: Socket, lock_clearance: float = 0.0002,
     windows = hole_windows(board, [hole.outline for hole in holes])
     outer = (-sx / 2.0, -sy / 2.0, sx / 2.0, sy / 2.0)
     parts: list[Part] = [extrude(_rect_polygon(r), -t, 0.0) for r in rect_minus_rects(outer, windows)]
-    for hole, window in zip(holes, windows):
+    # the keyway of a lock is the lock cylinder's, which has no bevel
+    c = socket.chamfer if socket.lock is None else 0.0
+    for k, (hole, window) in enumerate(zip(holes, windows)):
         floor = -min(hole.depth, t)
-        parts += [extrude(piece, floor, 0.0) for piece in subtract_convex([_rect_polygon(window)], hole.pieces)]
+        if c > 0.0:
+            cut = [grown(p, c) for p in hole.pieces]
+            others = [p for other in holes[:k] + holes[k + 1:] for p in other.pieces]
+            parts += chamfer_parts(hole.pieces, others, c, floor)
+        else:
+            cut = hole.pieces
+        parts += [extrude(piece, floor, 0.0) for piece in subtract_convex([_rect_polygon(window)], cut)]
         if hole.depth < t:
             parts.append(extrude(_rect_polygon(window), -t, floor))
         for outline, height in hole.posts:
-            post = extrude(outline, floor, floor + height)
-            if isinstance(post, Box):  # a tongue thinner than the margin is a wall
-                parts.append(replace(post, wall=min(post.half_extents[:2]) < THIN_MESH))
-            elif inradius(outline) < THIN_MESH:
+            if c > 0.0:  # a mesh of its own, on a static base, whatever its size
+                parts.append(bevelled_post(outline, floor, floor + height, c))
+            elif inradius(outline) < THIN_MESH and not _is_rectangle(outline):
                 parts += wall_boxes(outline, [], floor, floor + height)
             else:
-                parts.append(post)
+                post = extrude(outline, floor, floor + height)
+                # a tongue thinner than the margin is a wall
+                parts.append(replace(post, wall=min(post.half_extents[:2]) < THIN_MESH) if isinstance(post, Box) else post)
     return parts

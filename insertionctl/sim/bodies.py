@@ -12,7 +12,7 @@ import numpy as np
 import pybullet as pb
 
 from insertionctl.geometry.outline import halfplane_polygon, halfplanes
-from insertionctl.geometry.primitives import Box, Cylinder, Prism
+from insertionctl.geometry.primitives import BevelledPrism, Box, Cylinder, Prism, Wedge
 from insertionctl.pose import Pose, quaternion_from_rotation, rotation_from_rpy
 from insertionctl.sim.exceptions import SceneError
 
@@ -77,6 +77,18 @@ def _shape(client: int, part, rgba, visual: bool, collision: bool, on_link: bool
             for i in range(1, n - 1):
                 idx += [n, n + i, n + i + 1, 0, i + 1, i]
             vis = pb.createVisualShape(pb.GEOM_MESH, vertices=verts, indices=idx, **frames_v)
+    elif isinstance(part, (Wedge, BevelledPrism)):
+        # vertices in the parent frame, as for a prism; only a base can zero its margin
+        verts = part.vertices().tolist()
+        frames_c.update(collisionFramePosition=[0.0, 0.0, 0.0])
+        frames_v.update(visualFramePosition=[0.0, 0.0, 0.0])
+        if collision:
+            if on_link:
+                raise SceneError(f"a {type(part).__name__} cannot be simulated exactly on a link")
+            col = pb.createCollisionShape(pb.GEOM_MESH, vertices=verts, **frames_c)
+        if visual:
+            vis = pb.createVisualShape(pb.GEOM_MESH, vertices=verts, indices=[i for f in part.triangles() for i in f],
+                                       **frames_v)
     else:
         raise SceneError(f"unsupported part type {type(part).__name__}")
     if (collision and col < 0) or (visual and vis < 0):
@@ -181,14 +193,18 @@ def _assemble(client: int, parts: list, shapes: list, masses, pose: Pose, visual
     return body
 
 
+MESHES = (Prism, Wedge, BevelledPrism)  # convex meshes: a static one is its own base body
+
+
 def create_static(client: int, parts, pose: Pose, rgba, visual: bool = True, collision: bool = True,
                   friction: float = 0.5) -> list[int]:
-    """Static bodies for `parts`: boxes and cylinders share one multibody; every convex prism
-    is its own base-only body so that its collision margin can be zeroed (see CONVEX_MARGIN)."""
+    """Static bodies for `parts`: boxes and cylinders share one multibody; every convex mesh
+    is its own base-only body so that its collision margin can be zeroed (see
+    CONVEX_MARGIN)."""
     if not collision:
         return [create_body(client, parts, pose, rgba, visual=visual, collision=False)]
-    prisms = [p for p in parts if isinstance(p, Prism)]
-    others = [p for p in parts if not isinstance(p, Prism)]
+    prisms = [p for p in parts if isinstance(p, MESHES)]
+    others = [p for p in parts if not isinstance(p, MESHES)]
     bodies = [create_body(client, others, pose, rgba, visual=visual, collision=collision, friction=friction)] if others else []
     bodies += [create_body(client, [p], pose, rgba, visual=visual, collision=collision, friction=friction) for p in prisms]
     return bodies

@@ -24,6 +24,8 @@ def spec_dict(spec: TaskSpec) -> dict:
     """Every resolved field, SI units, tuples as lists; `source` left out."""
     d = dataclasses.asdict(spec)
     d.pop("source", None)
+    if d["socket"].get("chamfer") == 0.0:  # added later: a spec without a bevel keeps its hash
+        d["socket"].pop("chamfer")
     for section, key in (("socket", "holes"), ("plug", "pins")):
         for item in d[section][key]:
             for name in _LATER_EMPTY[key]:

@@ -311,6 +311,15 @@ def _check_insertion_depth(socket) -> Iterator[Finding]:
         )
 
 
+def _check_chamfer(socket) -> Iterator[Finding]:
+    i = min(range(len(socket.holes)), key=lambda k: socket.holes[k].depth_mm)
+    if socket.lock is None and socket.chamfer_mm >= socket.holes[i].depth_mm:
+        yield ("socket", "chamfer_mm"), (
+            f"must be < every hole depth; socket.holes[{i}] is {_num(socket.holes[i].depth_mm)} mm deep "
+            f"(got {_num(socket.chamfer_mm)})"
+        )
+
+
 def _check_clearance(socket, plug) -> Iterator[Finding]:
     if plug.pins is not None:
         return  # explicit pins are checked against their holes instead
@@ -487,6 +496,7 @@ _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("socket",), _check_holes_apart),
     (("board", "socket"), _check_hole_depths),
     (("socket",), _check_insertion_depth),
+    (("socket",), _check_chamfer),
     (("socket", "plug"), _check_clearance),
     (("socket", "plug"), _check_explicit_pins),
     (("socket", "plug"), _check_lobes_and_posts),
@@ -557,6 +567,7 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
         insertion_depth=mm(_insertion_depth_mm(s)),
         color=_rgba(s.color),
         lock=lock,
+        chamfer=mm(s.chamfer_mm),
     )
     length = mm(_pin_length_mm(s, pl))
     if pl.pins is None:

@@ -84,6 +84,9 @@ MAX_COUNT = 1_000_000  # iterations, samples, trials
 Length = Annotated[float, Field(ge=-MAX_LENGTH_MM, le=MAX_LENGTH_MM)]
 PositiveLength = Annotated[float, Field(gt=0, le=MAX_LENGTH_MM)]
 NonNegativeLength = Annotated[float, Field(ge=0, le=MAX_LENGTH_MM)]
+# a bevel wider than a hole's window margin (geometry.socket.WINDOW_MARGIN) would reach past it
+MAX_CHAMFER_MM = 2.0
+DEFAULT_CHAMFER_MM = 0.5  # see docs/decisions/0005-entry-chamfers.md
 Angle = Annotated[float, Field(ge=-MAX_ANGLE_DEG, le=MAX_ANGLE_DEG)]
 PositiveAngle = Annotated[float, Field(gt=0, le=MAX_ANGLE_DEG)]
 NonNegativeAngle = Annotated[float, Field(ge=0, le=MAX_ANGLE_DEG)]
@@ -225,6 +228,9 @@ class SocketDoc(_Doc):
     )
     holes: list[HoleDoc] = Field(min_length=1, description="The socket's holes; the plug gets one pin per hole.")
     lock: LockDoc | None = Field(None, description="Optional articulated lock; needs exactly one hole (the keyway).")
+    chamfer_mm: Annotated[float, Field(ge=0, le=MAX_CHAMFER_MM)] = Field(
+        DEFAULT_CHAMFER_MM, description="Entry chamfer: every hole's top edge bevelled at 45 deg, this wide and deep "
+        "(mm); 0 for a sharp edge. Less than every hole's depth; a lock's keyway has none.")
 
 
 # --- plug and grasp ------------------------------------------------------------------------

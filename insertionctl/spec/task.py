@@ -106,6 +106,7 @@ class Socket:
     insertion_depth: float  # how deep the pin tips sit when inserted (m), <= every hole depth
     color: RGBA
     lock: Lock | None = None
+    chamfer: float = 0.0  # 45-degree entry bevel on every hole's top edge, this wide and deep (m)
 
 
 @dataclass(frozen=True)
