@@ -354,6 +354,34 @@ def dataset_show(path: Path = typer.Argument(..., help="dataset.h5 or the folder
     out.print(f"wrote {written}")
 
 
+@dataset_app.command("export")
+def dataset_export(path: Path = typer.Argument(..., help="dataset.h5 or the folder holding it."),
+                   fmt: str = typer.Option("lerobot", "--format", help="Output format: lerobot (LeRobot v3.0)."),
+                   out_dir: Path = typer.Option(..., "--out", help="New (or empty) folder for the exported dataset.")) -> None:
+    """The dataset in another library's format: LeRobot v3.0, one episode per iteration,
+    lossless PNG images (needs the [lerobot] extra)."""
+    from insertionctl.collect.dataset import DatasetError
+    from insertionctl.collect.lerobot import ExportError, export_lerobot
+
+    if fmt != "lerobot":
+        _bad(f"--format: unknown format {fmt!r} (choose from lerobot)")
+    _check(check_out_folder, out_dir)
+    ds = _open_dataset_or_exit(path)
+    try:
+        with stage_progress("export", None, err) as bar:
+            def episode_done(episode: int, episodes: int) -> None:
+                if episode == 0:
+                    bar.start(episodes)
+                bar.update(episode + 1)
+
+            done = export_lerobot(ds, out_dir, progress=episode_done)
+    except (DatasetError, ExportError) as e:
+        _bad(str(e))
+    out.print(f"{ds.attrs['task']}: {done['episodes']} episodes, {done['frames']} frames at {done['fps']:g} fps "
+              f"in {done['files']} data file(s)")
+    out.print(f"wrote {done['path']}")
+
+
 def _load_recipe_or_exit(recipe: str | None):
     from insertionctl.learn.recipe import RecipeError, load_recipe, resolve_recipe
 
