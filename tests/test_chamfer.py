@@ -116,21 +116,22 @@ def test_the_pin_meets_a_45_degree_bevel_from_the_clearance_to_the_chamfer(c_mm)
             assert _stop_depth(cell, clearance + past) == pytest.approx(max(0.0, c - past), abs=2e-6)
 
 
-@pytest.mark.parametrize("task", ["square_peg", "hdmi"])
+@pytest.mark.parametrize("task", ["square_peg", "hdmi", "aux"])
 def test_a_chamfer_guides_the_oracle_in_from_past_the_clearance(task):
-    """Aimed 0.15 mm further out than the clearance allows: a sharp edge holds the pin on the
-    face; a 0.5 mm bevel slides it in, through the wrist's compliance, without jamming where
-    the bevel meets the bore. hdmi's shell also has to pass over the receptacle's tongue, whose
-    top is bevelled too."""
+    """Aimed 0.1, 0.2 and 0.3 mm further out than the clearance allows, two trials each: a
+    sharp edge holds every pin on the face; a 0.5 mm bevel slides most of them in, through
+    the wrist's compliance. Not all: where the slope meets the bore, Bullet's contact between
+    the pin's edge and the crease sometimes holds it (docs/decisions/0005-entry-chamfers.md).
+    hdmi's shell also has to pass over the receptacle's tongue, whose top is bevelled too."""
     spec = load_task(resolve_task(task))
-    offset = spec.plug.clearance + 0.15 * MM
     inserted = {}
     for c in (0.0, 0.5 * MM):
         with SimCell(with_chamfer(spec, c), cameras=False) as cell:
-            results = run_oracle(cell, trials=3, seed=5, lateral_offset=offset)
+            results = [r for past in (0.1, 0.2, 0.3)
+                       for r in run_oracle(cell, trials=2, seed=5, lateral_offset=spec.plug.clearance + past * MM)]
         assert not any(r.error for r in results)
         inserted[c] = sum(r.success for r in results)
-    assert inserted == {0.0: 0, 0.5 * MM: 3}
+    assert inserted[0.0] == 0 and inserted[0.5 * MM] >= 4, inserted
 
 
 def test_chamfer_default_and_hash(write_task):

@@ -33,7 +33,7 @@ def grown(poly, c: float) -> np.ndarray:
 # How far past the bevel a wedge may reach over the board's top (m), where no other hole is
 # in the way: a wedge only as wide as the bevel is a tall sliver, on which Bullet's contact
 # query against a pin on a link found overlaps that were not there (decision 0005).
-REACH = 0.002
+REACH = 0.0003
 _STEPS = 12  # bisection steps on a wedge's reach
 
 

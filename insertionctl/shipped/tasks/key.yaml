@@ -21,6 +21,9 @@ board:
 
 socket:
   color: dark_grey
+  # sharp: along the wards' seams a bevel keeps square tops anyway, and its thin wedges beside
+  # the blade's thin ward pins gave Bullet false contacts (docs/decisions/0005-entry-chamfers.md)
+  chamfer_mm: 0
   holes:
     - profile: {kind: rectangle, width_mm: 1.2, height_mm: 8.8}
       depth_mm: 20
