@@ -88,8 +88,23 @@ class Prism:
         return np.asarray(self.vertices, dtype=float) + np.asarray(self.position[:2])
 
 
+class _ConvexMesh:
+    """A convex solid given by `vertices()` and outward `triangles()`."""
+
+    @property
+    def position(self) -> Vec3:
+        """Centroid of the vertices (m): where the part is, for grouping by place."""
+        return tuple(float(x) for x in self.vertices().mean(axis=0))
+
+    @property
+    def volume(self) -> float:
+        """(m^3), by the divergence theorem over the outward triangles."""
+        v = self.vertices()
+        return float(sum(np.dot(v[i], np.cross(v[j], v[k])) for i, j, k in self.triangles()) / 6.0)
+
+
 @dataclass(frozen=True)
-class Wedge:
+class Wedge(_ConvexMesh):
     """One edge's share of a hole with an entry chamfer: the board between a hole edge `inner`
     and its offset `outer`, from `z_low` (the hole floor) up to the bevel. The bevel's profile
     is `knots`, (fraction of the way from `inner` to `outer`, height) from the foot (0, z) to
@@ -126,17 +141,6 @@ class Wedge:
         return _outward_fans(self.vertices(), loops)
 
     @property
-    def position(self) -> Vec3:
-        """Centroid of the vertices (m): where the part is, for grouping by place."""
-        return tuple(float(x) for x in self.vertices().mean(axis=0))
-
-    @property
-    def volume(self) -> float:
-        """(m^3), by the divergence theorem over the outward triangles."""
-        v = self.vertices()
-        return float(sum(np.dot(v[i], np.cross(v[j], v[k])) for i, j, k in self.triangles()) / 6.0)
-
-    @property
     def z_range(self) -> tuple[float, float]:
         return self.z_low, self.knots[-1][1]
 
@@ -148,7 +152,7 @@ class Wedge:
 
 
 @dataclass(frozen=True)
-class BevelledPrism:
+class BevelledPrism(_ConvexMesh):
     """A post with a chamfered top: the convex polygon `outline` from `z_low` up to `z_bevel`,
     then a 45-degree slant in to `top` (the outline moved inwards, vertex for vertex) at `z_high`."""
 
@@ -172,15 +176,6 @@ class BevelledPrism:
             j = (i + 1) % n
             loops += [(i, j, n + j, n + i), (n + i, n + j, 2 * n + j, 2 * n + i)]  # side, slant
         return _outward_fans(self.vertices(), loops)
-
-    @property
-    def position(self) -> Vec3:
-        return tuple(float(x) for x in self.vertices().mean(axis=0))
-
-    @property
-    def volume(self) -> float:
-        v = self.vertices()
-        return float(sum(np.dot(v[i], np.cross(v[j], v[k])) for i, j, k in self.triangles()) / 6.0)
 
     @property
     def z_range(self) -> tuple[float, float]:
