@@ -209,7 +209,7 @@ def _xy_error(v: dict) -> float:
 def test_fine_tuning_trains_the_pretrained_network_on_the_new_task(trained_square_peg, ac_2pin_dataset, tmp_path):
     base_ck = trained_square_peg.out / "checkpoint.pt"
     base = load_checkpoint(base_ck)
-    steps = 80  # 40 left the new task's x + y error at 0.62 of its start once its holes were chamfered
+    steps = 80  # enough that the new task's error falls clearly, whatever the details of its geometry
     # the finetune recipe's learning rate and no warm-up
     recipe = _recipe(steps=steps, eval_every=steps, lr=2e-4, warmup_steps=0)
     tuned = Trainer(recipe, [ac_2pin_dataset], tmp_path / "tuned", init=base_ck)
