@@ -123,8 +123,8 @@ def write_figure(path: Path, fig, dpi: int = 100) -> Path:
 def folder_lock(folder: Path):
     """Hold `folder` for one writer. Collection, training and evaluation resume into their
     folder, so a second process writing the same one would interleave or delete the first's
-    rows (two evals into one folder left 60 rows for 50 trials). Raises `FolderBusy` at once
-    instead of waiting. The lock is the kernel's (flock), so a killed holder frees it."""
+    rows. Raises `FolderBusy` at once instead of waiting. The lock is the kernel's (flock), so
+    a killed holder frees it."""
     try:
         import fcntl
     except ImportError:  # not POSIX: no lock rather than no tool

@@ -1,6 +1,6 @@
 """The dataset file: HDF5, one row per sample in flat, chunked, gzip-compressed columns.
 
-Layout (readable with h5py alone, see the README):
+Layout (readable with h5py alone, see docs/data-formats.md):
     /samples/left, /samples/right   (N, H, W, 3) uint8   wrist camera images
     /samples/force                  (N, 3) float32       N, TCP frame, contact only (tared)
     /samples/moment                 (N, 3) float32       N m, about the TCP, TCP frame

@@ -6,18 +6,20 @@ With L_final = (X0, z0, Theta0), iteration i draws
     T_high = (p_X^0, z1, p_Theta^0)                  T_low = (p_X^1, z0, p_Theta^1)
 Angles are perturbations of the final orientation in the tool frame: about the tool axis with
 std theta0, about the tool x and y axes with std tilt0 (the paper uses theta0 for all three;
-see the README for why tilt defaults to zero).
+tilt defaults to zero because the evaluation's start error turns about the tool axis only).
 
 With `collection.regrasp` each labeled iteration also draws its own grasp from
 `grasp.noise`, after the draws above, so the targets of a seed do not depend on it. Its
 labels are taken against L_final for that grasp (`Registration.final_pose_for`). With one grasp
 for every sample, the fingers say as much about the correction as the plug does, and a
-network reading them is wrong by exactly the grasp error at test time.
+network reading them is wrong by exactly the grasp error at test time. One grasp stays the
+default (docs/decisions/0010-one-grasp-per-collection.md).
 
 One deviation, so that each iteration depends on its seed only (resumable, and identical for
 any number of workers): the robot does not arrive from the previous iteration's T_low but is
 reset at a start pose drawn like one, lifted just clear of the board. Statistically that is
-where the previous iteration left it.
+where the previous iteration left it
+(docs/decisions/0016-collection-from-reset-and-wrist-cameras.md).
 """
 
 from __future__ import annotations

@@ -79,7 +79,7 @@ def turn_lock_to(cell: Cell, angle: float, hold: Pose, rate: float, timeout: flo
     feedback until the lock is at `angle`, and stop there. Returns the lock angle reached."""
     direction = math.copysign(1.0, angle - cell.lock_angle())
     # fast to a few degrees short, stop, then creep: at full speed the commanded pose leads the
-    # TCP by about 6 deg, and stopping the command there still carried the lock 3 deg past
+    # TCP, and stopping the command at the goal still carries the lock past it
     _servo(cell, angle - direction * DEMO_CREEP_FROM, hold, rate, timeout)
     _servo(cell, angle, cell.pose(), DEMO_CREEP_RATE, timeout)
     return cell.lock_angle()

@@ -3,8 +3,8 @@
 Target T = L_final (as the plug is really held) plus a localization error drawn uniformly
 from B_xy x B_theta x B_z; the pin tips start b_z + 2 mm above the board, +- b_z. The grasp:
 - `fresh` (the default): each trial draws its own grasp from the spec's grasp noise, from its
-  own seed. A run of N trials then covers N grasps. With `carry` one draw served the whole
-  run, and one usb network inserted 19/50 at one eval seed and 50/50 at the next.
+  own seed. A run of N trials then covers N grasps; with `carry` one draw serves the whole
+  run, so its success rate says how one grasp went (docs/decisions/0009-fresh-grasp-per-trial.md).
 - `carry`: the paper's protocol. The plug is not re-seated between trials; each starts with the
   grip the previous one left, so slip accumulates (`regrasp_on_failure` re-grasps after a
   failure). Where the plug does not slip, that is one grasp for the whole run.
@@ -102,8 +102,8 @@ def grip_of(cell: Cell) -> Grip:
     from insertionctl.spec.frames import TOOL_DOWN
 
     # where the grasp holds the plug (changed only by a real slip), not the momentary relative
-    # pose: carrying the elastic give under a press into the next trial ratcheted the plug's
-    # yaw in the fingers by 8 degrees over 30 trials
+    # pose: carrying the elastic give under a press into the next trial would ratchet the
+    # plug's yaw in the fingers from trial to trial
     rel = cell.held_plug_in_tcp()
     r = TOOL_DOWN.rotation.T @ rel.rotation  # R(angle) = Rz(yaw) Ry(pitch) Rx(roll)
     angle = (math.atan2(r[2, 1], r[2, 2]), -math.asin(max(-1.0, min(1.0, r[2, 0]))), math.atan2(r[1, 0], r[0, 0]))

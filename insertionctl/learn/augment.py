@@ -74,15 +74,13 @@ def regression_preset(size: int, erase_prob: float = 0.5, random_conv_prob: floa
 
     No rotation by default: an image rotation is not a turn of the tool (the cameras look at
     45 degrees), so it changes the apparent yaw of the hole while the yaw label stays, and the
-    yaw error stayed at the predict-the-mean level with it (measured: 6.2 deg vs 1.6 deg
-    without, 300 steps at 32 px). The crop is kept mild for the same reason: zooming by s
+    network then does not learn yaw. The crop is kept mild for the same reason: zooming by s
     scales every apparent offset by s.
 
     Erase and random convolution are the paper's; the default recipe turns both off
-    (`train.augment.erase`, `random_conv`): with them usb's yaw was not learned even on the
-    training rows (held-out 3.25 deg against 3.45 for the mean), without them it fell to
-    1.32 deg (Delta loss alone, 300 steps, same data). usb's yaw shows only as a sub-pixel
-    skew of the receptacle's edges.
+    (`train.augment.erase`, `random_conv`): usb's yaw shows only as a sub-pixel skew of the
+    receptacle's edges, and they hide it, so the network does not fit yaw even on its training
+    rows (docs/decisions/0008-no-contrastive-term-by-default.md).
     """
     return AugmentConfig(
         size=size, crop_scale=(0.9, 1.0), crop_ratio=(0.95, 1.05), translate=0.03, rotate_deg=0.0,

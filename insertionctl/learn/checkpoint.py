@@ -94,7 +94,7 @@ def _six_numbers(v) -> bool:
 
 
 def check_weights(path: Path, expected: dict, given: dict) -> None:
-    """Refuse weights of another network in one line (torch lists every key, 180 lines)."""
+    """Refuse weights of another network in one line (torch lists every key, one per line)."""
     missing = [k for k in expected if k not in given]
     unexpected = [k for k in given if k not in expected]
     shaped = [k for k in expected if k in given and tuple(given[k].shape) != tuple(expected[k].shape)]

@@ -97,7 +97,8 @@ class InsertionNet(nn.Module):
         self.delta_head = _mlp(cfg.head_hidden, cfg.head_hidden, DELTA_DIM)
         self.relation_head = _mlp(3 * cfg.head_hidden, cfg.head_hidden, DELTA_DIM)
         self.projection = _mlp(cfg.feature_dim, cfg.feature_dim, cfg.projection_dim)
-        # Channels-last convolutions: about 20% faster for batch-1 CPU inference, and steadier.
+        # Channels-last convolutions: faster and steadier batch-1 CPU inference
+        # (docs/decisions/0017-batch-1-cpu-inference.md).
         self.backbone.to(memory_format=torch.channels_last)
         self.key_backbone = copy.deepcopy(self.backbone)
         self.key_projection = copy.deepcopy(self.projection)

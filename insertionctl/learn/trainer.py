@@ -280,8 +280,9 @@ class Trainer:
 
         Every batch shares one augmentation draw, so each batch's statistics are those of one
         colour jitter or one random convolution, and the running averages they leave are not
-        those of real images: measured, held-out x error 6.9 mm before, 1.1 mm after, for the
-        same weights. Only the running statistics change, not the weights.
+        those of real images, which spoils validation and the deployed policy alike
+        (docs/decisions/0011-batchnorm-re-estimation.md). Only the running statistics change,
+        not the weights.
         """
         bns = [m for m in self.model.backbone.modules() if isinstance(m, torch.nn.BatchNorm2d)]
         saved = [m.momentum for m in bns]

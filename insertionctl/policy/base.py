@@ -6,11 +6,9 @@ Delta is dropped (z is lowered independently by R / Delta_Z per step).
 
 One addition to Algorithm 2: once the pin tips are `engaged_depth` inside the hole, the step
 only lowers. The hole's walls then hold x, y and yaw, and every residual correction the
-network still predicts becomes a force or a torque on them through the wrist's stiffness.
-Traced on square_peg: the networks predicted up to 2.5 deg of yaw while the peg entered and
-wedged it half-way in (the paper-schedule network: 6/50, 50/50 with the rule on the same
-seeds). A corrector that keeps asking for 1.5 deg in the hole wedges the peg every time;
-one asking for 0.3 deg does not.
+network still predicts becomes a force or a torque on them through the wrist's stiffness:
+a yaw correction asked for while the pins enter wedges them half-way in
+(docs/decisions/0007-engaged-depth-rule.md).
 """
 
 from __future__ import annotations
@@ -69,7 +67,8 @@ class ResidualPolicy:
             delta = np.array(self.corrector(obs), dtype=float)
         # z is controlled independently of the network: lowered by R / Delta_Z per step, and
         # by at most 60% of what is left above the floor, so the pins settle on the hole's
-        # bottom instead of hitting it at full speed (measured: a 19 N spike otherwise)
+        # bottom instead of hitting it at full speed, whose force spike would swamp the
+        # contact-force comparison
         left = obs.pose.position[2] - self.z_floor
         delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
         if self.region is None:

@@ -22,9 +22,9 @@ class LearnedModel:
     folder holding them (the policy when there is one)."""
 
     def __init__(self, checkpoint: Path, device: str = "cpu", threads: int = 1):
-        # one thread: batch-1 inference gains little from more (measured p50 7.3 ms on 1 vs
-        # 4.8 ms on 2 at 64 px), and an OpenMP pool spinning beside the simulator, or beside a
-        # second evaluation, slowed trials more than tenfold
+        # one thread: batch-1 inference gains little from more, and an OpenMP pool spinning
+        # beside the simulator, or beside a second evaluation, slows the trials down badly
+        # (docs/decisions/0017-batch-1-cpu-inference.md)
         if device == "cpu" and threads:
             torch.set_num_threads(threads)
         if is_policy(checkpoint):

@@ -1,10 +1,10 @@
 """The UR5e with our parallel gripper as URDF text, shared by PyBullet and Pinocchio.
 
 The airo-models UR5e is used as shipped except for two corrections that make PyBullet's
-dynamics agree with Pinocchio's (see DESIGN.md): links without `<inertial>` get a negligible
-mass instead of PyBullet's default 1 kg, and mesh paths become absolute so the text can be
-loaded from anywhere. Collision geometry of the arm is dropped: only the plug touches the
-scene, and fewer collision shapes make every physics step cheaper.
+dynamics agree with Pinocchio's (see docs/architecture.md): links without `<inertial>` get a
+negligible mass instead of PyBullet's default 1 kg, and mesh paths become absolute so the text
+can be loaded from anywhere. Collision geometry of the arm is dropped: only the plug touches
+the scene, and fewer collision shapes make every physics step cheaper.
 
 The gripper is a rigid palm with two fixed finger pads (the grasp does not open or close
 during a trial). It hangs from `tool0` by the fixed joint `ft_joint`, where the wrist

@@ -23,8 +23,8 @@ class ImpedanceGains:
     stiffness: float = 2000.0  # translational K (N/m)
     damping: float = 120.0  # translational D (N s/m)
     rot_stiffness: float = 60.0  # rotational K (N m/rad)
-    # Above about 2 N m s/rad the light wrist_3 + palm diverges at 1 kHz (explicit damping):
-    # measured 3.0 unstable, 1.0 stable with the 0.8 kg palm.
+    # kept low: explicit damping at 1 kHz makes the light wrist_3 + palm diverge when it is
+    # too high (docs/decisions/0014-setpoint-generator-and-impedance.md)
     rot_damping: float = 1.0  # rotational D (N m s/rad)
     max_position_error: float = 0.010  # clip of |e_pos| (m): force bound = K * this
     max_rotation_error: float = 0.10  # clip of |e_rot| (rad)

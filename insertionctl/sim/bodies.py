@@ -18,9 +18,9 @@ from insertionctl.sim.exceptions import SceneError
 
 
 # Bullet inflates a convex mesh outward by its collision margin. `changeDynamics` can zero the
-# margin of a body's base shape but not of its links (measured: a link keeps 1 mm), so a convex
-# mesh on a link is shrunk by the margin instead: the inflated result has the exact flat faces,
-# with its edges rounded by this radius.
+# margin of a body's base shape but not of its links, so a convex mesh on a link is shrunk by
+# the margin instead: the inflated result has the exact flat faces, with its edges rounded by
+# this radius (docs/decisions/0013-pybullet-margins-and-lock-limits.md).
 CONVEX_MARGIN = 0.001  # m
 
 
@@ -171,8 +171,8 @@ def _assemble(client: int, parts: list, shapes: list, masses, pose: Pose, visual
         linkPositions=[zero3] * n,
         linkOrientations=[ident] * n,
         # link frames sit at the body origin; their inertial frames must too, because PyBullet
-        # places link visual shapes relative to the inertial frame (measured: an offset
-        # inertial frame draws the part twice as far out)
+        # places link visual shapes relative to the inertial frame, so an offset one would
+        # draw the part out of place
         linkInertialFramePositions=[zero3] * n,
         linkInertialFrameOrientations=[ident] * n,
         linkParentIndices=[0] * n,

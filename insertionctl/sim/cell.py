@@ -54,8 +54,8 @@ class SimCell:
         self.gripper = GripperGeometry(finger_gap=spec.grasp.finger_gap)
         self.client = pb.connect(pb.DIRECT)
         # sorted contact pairs: without them the solver order, and so the result, depends on
-        # what the world did before the current episode (measured: 0.03 mm apart after two
-        # earlier iterations), and a dataset would depend on how work was split over workers
+        # what the world did before the current episode, and a dataset would depend on how
+        # work was split over workers (docs/decisions/0013-pybullet-margins-and-lock-limits.md)
         pb.setPhysicsEngineParameter(fixedTimeStep=self.cfg.dt, numSolverIterations=self.cfg.solver_iterations,
                                      deterministicOverlappingPairs=1, physicsClientId=self.client)
         pb.setGravity(0, 0, -9.81, physicsClientId=self.client)

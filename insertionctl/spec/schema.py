@@ -302,12 +302,12 @@ Step = Annotated[Union[InsertStep, RotateStep], Field(discriminator="kind")]
 
 
 class CollectionDoc(_Doc):
-    # the paper's r_0 = 10 mm and theta_0 = 10 deg are "maximum" values; as the std they put the
-    # median board-touching sample 8.5 mm from the hole, beyond the +-5 mm execution starts from
-    # (README, Architecture: measured on square_peg, 90/100 -> 100/100 inserted at 5 mm / 5 deg)
+    # the paper's r_0 = 10 mm and theta_0 = 10 deg are "maximum" values; read as the std, they
+    # put most board-touching samples beyond the +-5 mm execution starts from, where the policy
+    # then fails (docs/decisions/0006-collection-spread-5mm-5deg.md)
     r0_mm: PositiveLength = Field(5.0, description="Algorithm 1 r_0: position std of the random targets (mm); the paper's maximum of 10 mm read as 2 std.")
     theta0_deg: NonNegativeAngle = Field(5.0, description="Algorithm 1 theta_0: std of the random targets' rotation about the tool axis (deg); the paper's maximum of 10 deg read as 2 std.")
-    tilt0_deg: NonNegativeAngle = Field(0.0, description="Std of the random targets' tilt about the tool x and y axes (deg); the paper draws all three angles with theta_0, see README.")
+    tilt0_deg: NonNegativeAngle = Field(0.0, description="Std of the random targets' tilt about the tool x and y axes (deg); default 0, as the evaluation's start error turns about the tool axis only (the paper draws all three angles with theta_0).")
     z_max_mm: PositiveLength = Field(50.0, description="Algorithm 1 z_max: maximum height of T_high above z_0 (mm).")
     iterations: Count = Field(150, description="Algorithm 1 N_tau: number of backward-learning iterations.")
     t_max_s: Duration = Field(1.0, description="Algorithm 1 t_max: reaching time per target (s).")

@@ -22,7 +22,7 @@ controller:
     stiffness_n_per_mm: 2.0  # translational K
     damping_ns_per_mm: 0.12  # translational D
     rot_stiffness_nm_per_rad: 60.0  # rotational K
-    rot_damping_nms: 1.0  # rotational D: above about 2 the light wrist diverges at the physics rate
+    rot_damping_nms: 1.0  # rotational D: much higher, the light wrist diverges at the physics rate
     max_position_error_mm: 10.0  # clip of the position error: pressing force at most K times this
     max_rotation_error_deg: 5.729577951308232  # clip of the rotation error (0.1 rad)
   motion:

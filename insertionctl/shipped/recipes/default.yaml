@@ -1,10 +1,10 @@
-# The default recipe: trains in about 6 minutes on 2 CPU cores at 64 px.
+# The default recipe: a schedule sized for a laptop CPU at 64 px (timings: docs/recipes.md).
 name: default
 description: >
   Laptop-CPU schedule. One network with the Delta and Relation losses, batch 64 sharing one
   augmentation draw. The contrastive term, erase and random convolution are off: in this
-  simulation they kept the network from learning yaw (README, "Architecture"); the paper
-  recipe has them.
+  simulation they kept the network from learning yaw
+  (docs/decisions/0008-no-contrastive-term-by-default.md); the paper recipe has them.
 train:
   image_size: 64
   batch_size: 64

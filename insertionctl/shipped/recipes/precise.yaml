@@ -1,13 +1,13 @@
 # The default's terms tuned for rotation precision: anti-aliased images, yaw and z weighted in
-# the regression losses, 1200 steps (about 10 minutes on 2 CPU cores at 64 px).
+# the regression losses, twice the default's steps.
 # `insertionctl run --task square_peg --recipe precise`
 name: precise
 description: >
   The default recipe with 2 x 2 anti-aliased camera images, the Delta and Relation losses
-  weighting z by 2 and yaw by 8 (labels are normalised per axis), and 1200 steps. On
-  square_peg it takes the yaw error on unseen data from 0.74 to 0.41-0.51 deg. Check it
-  in closed loop: on usb, with a fresh grasp per trial, it inserted 89/100 at both seeds
-  where the default inserts 97/100 and 83/100 (README, "Evaluation").
+  weighting z by 2 and yaw by 8 (labels are normalised per axis), and 1200 steps. It lowers
+  the yaw error on unseen data, which point-sampled images hide under a pixel; check it in
+  closed loop before preferring it to the default
+  (docs/decisions/0015-anti-aliasing-and-precise-recipe.md).
 train:
   image_size: 64
   batch_size: 64

@@ -8,11 +8,9 @@ description: >
   Relation (one goal image pair) and Delta on the held-out task, 50 trials each.
 hold_out: true
 train:
-  # five tasks share the steps. Measured with the paper's contrastive term and erase /
-  # random convolution on: at 600 steps held-out yaw stayed at the predict-the-mean level and
-  # Delta inserted 0/20 on square_peg, a training task; at 2400 one-shot Relation gave 49/50
-  # once and 3/50 on a re-run. With the default's terms (below): 50/50 and 47/50 on two
-  # training seeds (README, "Transfer and fine-tuning")
+  # four times the default's steps, as every other shipped task shares them; the default's terms, because
+  # the paper's contrastive term, erase and random convolution kept held-out yaw unlearned
+  # here too (docs/decisions/0008-no-contrastive-term-by-default.md)
   image_size: 64
   batch_size: 64
   steps: 2400

@@ -16,7 +16,8 @@ board:
   position_mm: [450, 0, 25]
   # oblong, with the lock off-centre: the wrist cameras turn with the key, so only the board
   # tells them how far it has turned, and a square board centred on the lock looks the same
-  # every 90 deg (measured: the image at +90 deg matched the 0 deg goal better than the +90 one)
+  # every 90 deg, so a turn could not be told from no turn
+  # (docs/decisions/0012-ncc-step-switching.md)
   size_mm: [200, 130, 25]
   color: wood
 
