@@ -359,7 +359,7 @@ def dataset_export(path: Path = typer.Argument(..., help="dataset.h5 or the fold
                    fmt: str = typer.Option("lerobot", "--format", help="Output format: lerobot (LeRobot v3.0)."),
                    out_dir: Path = typer.Option(..., "--out", help="New (or empty) folder for the exported dataset.")) -> None:
     """The dataset in another library's format: LeRobot v3.0, one episode per iteration,
-    lossless PNG images (needs the [lerobot] extra)."""
+    lossless PNG images (needs the \\[lerobot] extra)."""
     from insertionctl.collect.dataset import DatasetError
     from insertionctl.collect.lerobot import ExportError, export_lerobot
 
@@ -402,7 +402,8 @@ def train(
     steps: int = typer.Option(None, "--steps", min=1, help="Override the recipe's optimiser steps."),
     device: str = typer.Option(None, "--device", help="auto, cpu or cuda (default: the recipe's)."),
     restart: bool = typer.Option(False, "--restart", help="Ignore an existing checkpoint in the output folder."),
-    init: Path = typer.Option(None, "--init", help="Fine-tune: start from this pretrained checkpoint's weights."),
+    init: Path = typer.Option(None, "--init", help="Fine-tune: start from this pretrained checkpoint's weights "
+                                                   "(default: the recipe's train.init)."),
     executor: str = typer.Option("local", "--executor", help="local: train here; ray: as one task on a Ray cluster node "
                                                              "with the CPUs (and GPU) the recipe declares."),
     ray_address: str = typer.Option(None, "--ray-address", help=RAY_ADDRESS_HELP),
@@ -412,7 +413,6 @@ def train(
     Resumes from OUT/checkpoint.pt when it was made by the same recipe on the same data.
     With --init, starts from a pretrained network (e.g. the transfer recipe's) instead."""
     import dataclasses
-
 
     from insertionctl.collect.dataset import DatasetError
     from insertionctl.learn.checkpoint import CheckpointError
@@ -440,6 +440,8 @@ def train(
         _verify_dataset(ds)
     if steps:
         r = dataclasses.replace(r, train=dataclasses.replace(r.train, steps=steps))
+    if init is None and r.init is not None:  # the recipe's train.init, as `run` reads it
+        init = Path(r.init)
     config = TrainConfig(r, tuple(paths), out_dir, device, init, restart)
     try:
         trainer = prepare_training(config)

@@ -37,7 +37,7 @@ def bad(message: str) -> NoReturn:
     raise typer.Exit(EXIT_SPEC)
 
 
-EXECUTOR_HELP = "local: worker processes on this machine; ray: a Ray cluster (needs pip install -e '.[ray]')."
+EXECUTOR_HELP = "local: worker processes on this machine; ray: a Ray cluster (needs pip install -e '.\\[ray]')."
 RAY_ADDRESS_HELP = "With --executor ray: the cluster to join (default: $RAY_ADDRESS, else a local Ray instance starts)."
 WORKERS_HELP = "Workers, each with its own simulation (default: {local} with --executor local, one per cluster CPU " \
                "with ray)."

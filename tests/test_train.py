@@ -239,12 +239,16 @@ def test_fine_tuning_trains_the_pretrained_network_on_the_new_task(trained_squar
     assert np.allclose(ck["normalization"]["std"], base["normalization"]["std"])
 
 
-def test_train_init_through_the_cli(trained_square_peg, ac_2pin_dataset, tmp_path):
-    recipe = tmp_path / "r.yaml"
-    recipe.write_text(f"name: r\ntrain: {{image_size: {IMAGE}, batch_size: 16, steps: 3, eval_every: 3, threads: 1}}\n")
+@pytest.mark.parametrize("given_by", ["option", "recipe"])
+def test_train_init_through_the_cli(trained_square_peg, ac_2pin_dataset, tmp_path, given_by):
+    """`train --init` and a recipe's `train.init` start from the same network, as `run` does."""
     base_ck = trained_square_peg.out / "checkpoint.pt"
+    init_field = f", init: '{base_ck}'" if given_by == "recipe" else ""
+    recipe = tmp_path / "r.yaml"
+    recipe.write_text(f"name: r\ntrain: {{image_size: {IMAGE}, batch_size: 16, steps: 3, eval_every: 3, threads: 1"
+                      f"{init_field}}}\n")
     cmd = CLI + ["train", "--task", "ac_2pin", "--dataset", str(ac_2pin_dataset), "--recipe", str(recipe),
-                 "--init", str(base_ck), "--out", str(tmp_path / "t")]
+                 "--out", str(tmp_path / "t")] + (["--init", str(base_ck)] if given_by == "option" else [])
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "trained ac_2pin: 3 steps" in r.stdout
