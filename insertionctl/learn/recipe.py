@@ -123,14 +123,14 @@ class EvalDoc(_Doc):
 
 
 class RecipeDoc(_Doc):
-    name: str
-    description: str = ""
+    name: str = Field(description="Recipe name, as `--recipe` takes it.")
+    description: str = Field("", description="What the recipe is for, for people.")
     tasks: list[str] = Field(default_factory=list, description="Train one network on these tasks (default: the task given).")
     hold_out: bool = Field(False, description="Transfer: train on `tasks` (default: every shipped task) except the task being run, "
                                               "which contributes no data; it is only evaluated.")
-    train: TrainDoc = Field(default_factory=TrainDoc)
-    collect: CollectDoc = Field(default_factory=CollectDoc)
-    eval: EvalDoc = Field(default_factory=EvalDoc)
+    train: TrainDoc = Field(default_factory=TrainDoc, description="The network and its training schedule (train stage).")
+    collect: CollectDoc = Field(default_factory=CollectDoc, description="The collection's size, camera and workers (collect stage).")
+    eval: EvalDoc = Field(default_factory=EvalDoc, description="What `run` evaluates, and how (one eval stage per policy).")
 
 
 @dataclass(frozen=True)
