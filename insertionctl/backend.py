@@ -69,7 +69,13 @@ def open_cell(spec: TaskSpec, config: CellConfig | None = None, cameras: bool = 
     """A cell for `spec` (a context manager: close it when done). `cameras=False` skips the
     renderer (or the camera streams) where no policy or recording needs images."""
     if isinstance(config, RealConfig):
+        from insertionctl.files import BadInput
         from insertionctl.robot.ur_rtde import URCell
+
+        varied = [f"{s}.lighting" for s in ("collection", "evaluation") if getattr(spec, s).lighting is not None]
+        if varied:
+            raise BadInput(f"{spec.source or spec.name}: {', '.join(varied)}: a real cell's light cannot be set by "
+                           "insertionctl; remove it to run there")
 
         return URCell(spec, config.ur, config.cameras if cameras else None, config.motion)
     from insertionctl.sim.cell import SimCell

@@ -41,6 +41,7 @@ class FakeCell:
         self._time = 0.0
         self._press = 0.0
         self.calls: list[str] = []  # what the pipeline asked of the cell, in order
+        self.lights: list = []  # (cell time, light) of every set_lighting, in order
         self.closed = False
 
     # ------------------------------------------------------------ Robot
@@ -134,6 +135,9 @@ class FakeCell:
 
     def approach_pose(self, height: float = 0.03) -> Pose:
         return raised(self.final_pose, height)
+
+    def set_lighting(self, light) -> None:
+        self.lights.append((self._time, light))
 
     def render(self) -> tuple[np.ndarray, np.ndarray]:
         # a blob that moves with the plug's offset from the hole: enough to tell two poses apart

@@ -13,6 +13,7 @@ from insertionctl.pose import Pose
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.impedance import pose_error
 from insertionctl.robot.interface import Cell
+from insertionctl.spec.lighting import LightSwitch
 
 REACH_POSITION = 5e-4  # a target counts as reached within this distance (m)
 REACH_ANGLE = np.deg2rad(0.3)  # and this angle (rad)
@@ -49,11 +50,14 @@ def run_iteration(cell: Cell, plan: IterationPlan, limit: int | None = None) -> 
     try:
         cell.reset(plan.start, plan.grip)
         t0 = cell.time
+        lights = LightSwitch(cell, plan.lights) if plan.lights else None
         for target, kind, count in zip(plan.targets, plan.kinds, plan.records):
             cell.command(target)
             t_move = cell.time
             taken = 0
             while limit is None or len(rows) < limit:
+                if lights is not None:
+                    lights.update()
                 obs = cell.observe()
                 label = np.full(6, np.nan) if kind == "unlabeled" else correction(final, obs.pose)
                 rows.append((obs, label, kind, obs.time - t0, cell.grip_drift()))
@@ -65,6 +69,9 @@ def run_iteration(cell: Cell, plan: IterationPlan, limit: int | None = None) -> 
                     break
     except RobotError as exc:  # a simulation blow-up or a real cell's stop
         return IterationRecord(plan.family, plan.index, unstable=f"{type(exc).__name__}: {exc}", discarded=len(rows) + 1)
+    finally:
+        if plan.lights:
+            cell.set_lighting(None)
     return IterationRecord(plan.family, plan.index, _columns(rows, plan.index))
 
 

@@ -30,6 +30,7 @@ import numpy as np
 
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.spec.grip import Grip, sample_grip
+from insertionctl.spec.lighting import Light, light_schedule, lighting_rng
 from insertionctl.spec.task import TaskSpec
 
 KINDS = ("high", "low", "unlabeled", "goal")
@@ -48,10 +49,19 @@ class IterationPlan:
     kinds: tuple[str, ...]
     records: tuple[int, ...]  # samples per move; 0 = every period until reached or t_max
     grip: Grip | None = None  # how the plug is held; None: the nominal grasp
+    lights: tuple[tuple[float, Light], ...] = ()  # (time from the start (s), light); empty: nominal light
 
 
 def iteration_rng(seed: int, family: int, index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(family, index)))
+
+
+def _lights(spec: TaskSpec, seed: int, family: int, index: int, moves: int) -> tuple[tuple[float, Light], ...]:
+    """The iteration's lights, from their own stream, so the targets do not depend on them."""
+    lighting = spec.collection.lighting
+    if lighting is None:
+        return ()
+    return light_schedule(lighting, lighting_rng(seed, family, index), moves * spec.collection.t_max)
 
 
 def _orientation(spec: TaskSpec, final: Pose, rng: np.random.Generator) -> np.ndarray:
@@ -81,7 +91,8 @@ def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iteratio
     grip = sample_grip(spec, rng) if spec.collection.regrasp else None
     high = Pose(np.r_[x_high, z1], r_high)
     low = Pose(np.r_[x_low, z0], r_low)
-    return IterationPlan(LABELED, index, start, (high, low), ("high", "low"), (0, 0), grip)
+    return IterationPlan(LABELED, index, start, (high, low), ("high", "low"), (0, 0), grip,
+                         _lights(spec, seed, LABELED, index, 2))
 
 
 def unlabeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> IterationPlan:
@@ -96,7 +107,8 @@ def unlabeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iterat
         return Pose(np.r_[xy, rng.uniform(lo, max(lo, hi))], _orientation(spec, final, rng))
 
     start, goal = pose(), pose()
-    return IterationPlan(UNLABELED, index, start, (goal,), ("unlabeled",), (spec.collection.points_per_move,))
+    return IterationPlan(UNLABELED, index, start, (goal,), ("unlabeled",), (spec.collection.points_per_move,),
+                         lights=_lights(spec, seed, UNLABELED, index, 1))
 
 
 def unlabeled_iterations(spec: TaskSpec, samples: int) -> int:

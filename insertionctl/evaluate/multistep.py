@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from insertionctl.evaluate.trials import (drive, force_stats, grip_of, inserted_far_enough, start_trial, trial_rng,
-                                          _grip_tuple)
+from insertionctl.evaluate.trials import (drive, force_stats, grip_of, inserted_far_enough, start_trial, trial_lights,
+                                          trial_rng, _grip_tuple)
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Cell, Observation
@@ -241,10 +241,12 @@ class SequenceRunner:
         offset, yaw, start_time = np.zeros(3), 0.0, 0.0
         try:
             start, offset, yaw = start_trial(cell, rng, grip)
+            lights = trial_lights(cell, seed, trial)
             policy.start(cell, start)
             start_time = cell.time
             step_forces: list[float] = []
-            finished, _ = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), step_forces, recorder)
+            finished, _ = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), step_forces, recorder,
+                                lights)
             forces += step_forces
             ok = cell.insertion_error() < ev.success_tolerance
             sim0 = self.similarities[0](cell.observe())
@@ -259,7 +261,7 @@ class SequenceRunner:
                                   ex.similarity_threshold, ex.turn_overshoot)
                 turn.start(cell, cell.pose())
                 t0, step_forces = cell.time, []
-                drive(cell, turn, ev.timeout, turn.done, step_forces, recorder)
+                drive(cell, turn, ev.timeout, turn.done, step_forces, recorder, lights)
                 stop_turning(cell)
                 forces += step_forces
                 ok = abs(cell.lock_angle() - target) <= step.tolerance
@@ -268,6 +270,9 @@ class SequenceRunner:
             error = ""
         except RobotError as exc:
             error = f"{type(exc).__name__}: {exc}"
+        finally:
+            if ev.lighting is not None:
+                cell.set_lighting(None)
         rows = [asdict(r) for r in results]
         for i in range(len(results), len(spec.steps)):
             rows.append({"step": i, "kind": spec.steps[i].kind, "success": False, "outcome": "not_run"})

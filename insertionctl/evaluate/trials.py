@@ -27,10 +27,12 @@ from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Cell
 from insertionctl.spec.grip import Grip, sample_grip
+from insertionctl.spec.lighting import LightSwitch, light_schedule, lighting_rng
 
 GRASP_MODES = ("fresh", "carry")
 CONTACT_FORCE = 1.0  # N: above this the plug is in contact, for contact duration and mean force
 START_CLEARANCE = 0.002  # m: the lowest start has the pin tips this far above the board
+TRIAL_LIGHTING = 7  # lighting draws of trial i come from lighting_rng(seed, TRIAL_LIGHTING, i)
 
 
 @dataclass(frozen=True)
@@ -121,9 +123,11 @@ def run_trial(cell: Cell, policy, trial: int, seed: int, grip: Grip, recorder=No
     offset, yaw = np.zeros(3), 0.0
     try:
         start, offset, yaw = start_trial(cell, rng, grip)
+        lights = trial_lights(cell, seed, trial)
         policy.start(cell, start)
         start_time = cell.time
-        finished, steps = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), forces, recorder)
+        finished, steps = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), forces, recorder,
+                                lights)
         err = cell.insertion_error()
         peak, mean_contact, contact_s = force_stats(cell, forces)
         return Trial(trial, policy.name, bool(err < ev.success_tolerance), cell.time - start_time, steps, peak,
@@ -135,6 +139,18 @@ def run_trial(cell: Cell, policy, trial: int, seed: int, grip: Grip, recorder=No
         return Trial(trial, policy.name, False, cell.time - start_time, steps, float(max(forces, default=0.0)), 0.0, 0.0,
                      float("nan"), float("nan"), tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),
                      False, _grip_tuple(grip), f"{type(exc).__name__}: {exc}", start_grip=_grip_tuple(grip))
+    finally:
+        if ev.lighting is not None:
+            cell.set_lighting(None)
+
+
+def trial_lights(cell: Cell, seed: int, trial: int) -> LightSwitch | None:
+    """Light the trial as the task's `evaluation.lighting` draws it (None: nominal light)."""
+    lighting = cell.spec.evaluation.lighting
+    if lighting is None:
+        return None
+    schedule = light_schedule(lighting, lighting_rng(seed, TRIAL_LIGHTING, trial), cell.spec.evaluation.timeout)
+    return LightSwitch(cell, schedule)
 
 
 def inserted_far_enough(cell: Cell, obs) -> bool:
@@ -142,9 +158,11 @@ def inserted_far_enough(cell: Cell, obs) -> bool:
     return bool(obs.pose.position[2] - cell.final_pose.position[2] < cell.spec.execution.z_final)
 
 
-def drive(cell: Cell, policy, timeout: float, done, forces: list[float], recorder=None) -> tuple[bool, int]:
+def drive(cell: Cell, policy, timeout: float, done, forces: list[float], recorder=None,
+          lights: LightSwitch | None = None) -> tuple[bool, int]:
     """Run `policy` one step per `step_period` until `done(obs)` or `timeout` seconds; the wrist
-    force is sampled into `forces` at the control rate. Returns (done, steps taken)."""
+    force is sampled into `forces` at the control rate, and `lights` switch as their times
+    come. Returns (done, steps taken)."""
     tick = cell.control_period
     n = max(1, int(round(cell.spec.execution.step_period / tick)))
     start, steps = cell.time, 0
@@ -156,6 +174,8 @@ def drive(cell: Cell, policy, timeout: float, done, forces: list[float], recorde
         for _ in range(n):
             cell.advance(tick)
             forces.append(float(np.linalg.norm(cell.wrench().force)))
+        if lights is not None:
+            lights.update()
         steps += 1
         if recorder is not None:
             recorder.capture()

@@ -156,5 +156,9 @@ class Cell(Robot, GroundTruth, Registration, Protocol):
     def render(self) -> tuple[np.ndarray, np.ndarray]:
         """The stereo pair now (ValueError where the cell has no cameras)."""
 
+    def set_lighting(self, light) -> None:
+        """Light the scene with `light` (a `spec.lighting.Light`) from now on; None: the
+        nominal light. A cell whose light cannot be set raises RobotError for anything else."""
+
     def overview(self, size: tuple[int, int]) -> np.ndarray | None:
         """A picture of the whole cell (width, height px) for episode GIFs; None where there is none."""

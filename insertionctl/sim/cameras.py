@@ -15,6 +15,11 @@ import pybullet as pb
 
 from insertionctl.pose import Pose
 from insertionctl.robot.camera_rig import CameraConfig, camera_poses_in_tcp
+from insertionctl.spec.lighting import NOMINAL, Light
+
+# TinyRenderer's own defaults, passed on every call: the renderer keeps the last values it was
+# given, so a frame after a varied light would otherwise not be lit nominally again
+AMBIENT, DIFFUSE = 0.6, 0.35
 
 
 class StereoRenderer:
@@ -25,6 +30,7 @@ class StereoRenderer:
         self.client = pb.connect(pb.DIRECT)
         self.projection = pb.computeProjectionMatrixFOV(cfg.fov_deg, 1.0, cfg.near, cfg.far, physicsClientId=self.client)
         self._eyes, self._aim, self._up = camera_poses_in_tcp(cfg)
+        self.light: Light = NOMINAL
 
     def close(self) -> None:
         if self.client >= 0:
@@ -36,16 +42,26 @@ class StereoRenderer:
         aim = tcp.transform_point(self._aim)
         up = tcp.rotation @ self._up
         n, k = self.cfg.size, self.cfg.supersample
+        light = self.light
         images = []
         for eye in self._eyes:
             view = pb.computeViewMatrix(tcp.transform_point(eye).tolist(), aim.tolist(), up.tolist(), physicsClientId=self.client)
             _, _, rgba, _, _ = pb.getCameraImage(
                 n * k, n * k, view, self.projection, renderer=pb.ER_TINY_RENDERER,
-                shadow=0, lightDirection=[0.3, 0.2, 1.0], lightSpecularCoeff=0.0, physicsClientId=self.client,
+                shadow=int(light.shadow), lightDirection=list(light.direction), lightSpecularCoeff=0.0,
+                lightAmbientCoeff=AMBIENT * light.ambient, lightDiffuseCoeff=DIFFUSE * light.diffuse,
+                physicsClientId=self.client,
             )
             rgb = np.asarray(rgba, dtype=np.uint8).reshape(n * k, n * k, 4)[:, :, :3]
-            images.append(rgb.copy() if k == 1 else supersampled(rgb, k))
+            rgb = rgb.copy() if k == 1 else supersampled(rgb, k)
+            images.append(rgb if light.color == NOMINAL.color else tinted(rgb, light.color))
         return images[0], images[1]
+
+
+def tinted(rgb: np.ndarray, gain) -> np.ndarray:
+    """The light's colour, as a gain per channel: TinyRenderer's own light colour acts on the
+    specular term only, which these scenes leave off."""
+    return np.clip(np.rint(rgb.astype(np.float32) * np.asarray(gain, dtype=np.float32)), 0, 255).astype(np.uint8)
 
 
 def supersampled(rgb: np.ndarray, k: int) -> np.ndarray:

@@ -33,6 +33,7 @@ from insertionctl.sim.wrist_sensor import WristSensor
 from insertionctl.sim.scene import SceneBodies, build_scene
 from insertionctl.spec.frames import inserted_plug_in_world
 from insertionctl.spec.grip import Grip, final_pose_for, nominal_grip
+from insertionctl.spec.lighting import NOMINAL, Light
 from insertionctl.spec.task import TaskSpec
 
 ARM_JOINTS = (1, 2, 3, 4, 5, 6)  # PyBullet joint i+1 is Pinocchio q[i]; joint 0 is fixed
@@ -236,6 +237,11 @@ class SimCell:
         return self.grasp.drift(self.pose(), self.plug_pose())
 
     # ---------------------------------------------------------------- rendering
+    def set_lighting(self, light: Light | None) -> None:
+        """Render the wrist views under `light` from now on (None: the nominal light)."""
+        if self.renderer is not None:
+            self.renderer.light = light or NOMINAL
+
     def render(self, tcp: Pose | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Stereo pair at the current state (cameras ride on the TCP)."""
         if self.renderer is None:

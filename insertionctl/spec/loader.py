@@ -311,6 +311,23 @@ def _check_insertion_depth(socket) -> Iterator[Finding]:
         )
 
 
+def _lighting(doc) -> task.Lighting | None:
+    if doc is None:
+        return None
+    return task.Lighting(deg(doc.direction_spread_deg), tuple(doc.intensity), tuple(doc.ambient), doc.ambient_off_chance,
+                         doc.color_spread, doc.shadow_chance, doc.changes)
+
+
+def _check_lighting(section: str):
+    def check(doc) -> Iterator[Finding]:
+        lighting = doc.lighting
+        for name in ("intensity", "ambient") if lighting is not None else ():
+            lo, hi = getattr(lighting, name)
+            if lo > hi:
+                yield (section, "lighting", name), f"must be [low, high] with low <= high (got [{_num(lo)}, {_num(hi)}])"
+    return check
+
+
 def _check_chamfer(socket) -> Iterator[Finding]:
     i = min(range(len(socket.holes)), key=lambda k: socket.holes[k].depth_mm)
     if socket.lock is None and socket.chamfer_mm >= socket.holes[i].depth_mm:
@@ -505,6 +522,8 @@ _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("socket", "plug", "grasp"), _check_grasp),
     (("board", "socket"), _check_lock),
     (("socket", "steps"), _check_steps),
+    (("collection",), _check_lighting("collection")),
+    (("evaluation",), _check_lighting("evaluation")),
 ]
 
 
@@ -612,11 +631,11 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
         final_pose=final,
         steps=steps,
         collection=task.Collection(mm(c.r0_mm), deg(c.theta0_deg), mm(c.z_max_mm), c.iterations, c.t_max_s, c.points_per_move, c.unlabeled,
-                                   deg(c.tilt0_deg), c.regrasp),
+                                   deg(c.tilt0_deg), c.regrasp, _lighting(c.lighting)),
         execution=task.Execution(e.policy, mm(e.transition_radius_mm), e.lowering_rate, mm(e.z_final_mm), e.step_period_s,
                                  deg(e.turn_rate_deg_s), e.similarity, e.similarity_threshold, deg(e.turn_overshoot_deg),
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm)),
         evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s,
-                                   v.grasp),
+                                   v.grasp, _lighting(v.lighting)),
         source=source,
     )

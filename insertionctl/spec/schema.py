@@ -80,6 +80,9 @@ MAX_TIME_S = 3600.0  # one hour
 MAX_RATE_DEG_S = 3600.0
 MAX_RATIO = 1000.0  # unitless factors such as Delta_Z
 MAX_COUNT = 1_000_000  # iterations, samples, trials
+MAX_LIGHT_FACTOR = 4.0  # scales the cell's nominal light; beyond, images are white
+MAX_LIGHT_SPREAD_DEG = 80.0  # from the nominal direction, which points down from above
+MAX_LIGHT_CHANGES = 20
 
 Length = Annotated[float, Field(ge=-MAX_LENGTH_MM, le=MAX_LENGTH_MM)]
 PositiveLength = Annotated[float, Field(gt=0, le=MAX_LENGTH_MM)]
@@ -301,6 +304,27 @@ class RotateStep(_Doc):
 Step = Annotated[Union[InsertStep, RotateStep], Field(discriminator="kind")]
 
 
+Factor = Annotated[float, Field(ge=0, le=MAX_LIGHT_FACTOR)]
+FactorRange = Annotated[list[Factor], Field(min_length=2, max_length=2)]
+Chance = Annotated[float, Field(ge=0, le=1)]
+
+
+class LightingDoc(_Doc):
+    """Light drawn afresh per trial (or per collection iteration), and optionally switched
+    within it: the room lights on and off, a lamp moved, daylight against tungsten. Factors
+    scale the cell's nominal light, so a range of [1, 1] is that light."""
+
+    direction_spread_deg: Annotated[float, Field(ge=0, le=MAX_LIGHT_SPREAD_DEG)] = Field(
+        45.0, description="The light's direction is drawn uniformly within this angle of the nominal one (deg).")
+    intensity: FactorRange = Field([0.5, 1.5], description="Range of the diffuse (directional) light's factor on the nominal, drawn uniformly.")
+    ambient: FactorRange = Field([0.5, 1.5], description="Range of the ambient light's factor on the nominal, drawn uniformly.")
+    ambient_off_chance: Chance = Field(0.25, description="Chance that the ambient light is off (factor 0).")
+    color_spread: Chance = Field(0.2, description="Each colour channel of the light is scaled by a factor drawn from [1 - this, 1].")
+    shadow_chance: Chance = Field(0.5, description="Chance that objects cast shadows.")
+    changes: Annotated[int, Field(ge=0, le=MAX_LIGHT_CHANGES)] = Field(
+        0, description="Times the light is drawn again at a random moment within the trial or iteration; 0: one light each.")
+
+
 class CollectionDoc(_Doc):
     # the paper's r_0 = 10 mm and theta_0 = 10 deg are "maximum" values; read as the std, they
     # put most board-touching samples beyond the +-5 mm execution starts from, where the policy
@@ -317,6 +341,8 @@ class CollectionDoc(_Doc):
         False, description="true: each labeled iteration holds the plug with its own draw of grasp.noise and registers "
                            "L_final for that grasp (a real cell: open and close the fingers with the plug seated, read the "
                            "TCP pose). false: every sample shares the nominal grasp, one registration as in the paper.")
+    lighting: LightingDoc | None = Field(None, description="Vary the light between iterations (and within them); "
+                                                           "null: the cell's nominal light. Part of the scene: it changes the data.")
 
 
 class ExecutionDoc(_Doc):
@@ -348,6 +374,8 @@ class EvaluationDoc(_Doc):
         "fresh", description="fresh: each trial draws its grasp from grasp.noise (slip still acts within the trial); carry: "
                              "each trial starts with the grasp the previous one left, the paper's consecutive trials, which "
                              "is one draw for the whole run unless the plug slips.")
+    lighting: LightingDoc | None = Field(None, description="Vary the light between trials (and within them); null: the "
+                                                           "cell's nominal light. Evaluation only: it retrains nothing.")
 
 
 # --- the document --------------------------------------------------------------------------

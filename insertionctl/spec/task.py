@@ -180,6 +180,19 @@ class Step:
 
 
 @dataclass(frozen=True)
+class Lighting:
+    """How the light varies; factors scale the cell's nominal light (see spec.lighting)."""
+
+    direction_spread: float = 0.7853981633974483  # rad, 45 deg
+    intensity: tuple[float, float] = (0.5, 1.5)
+    ambient: tuple[float, float] = (0.5, 1.5)
+    ambient_off_chance: float = 0.25
+    color_spread: float = 0.2
+    shadow_chance: float = 0.5
+    changes: int = 0
+
+
+@dataclass(frozen=True)
 class Collection:
     """Algorithm 1 parameters (General Backward Learning)."""
 
@@ -192,6 +205,7 @@ class Collection:
     unlabeled: int = 150  # unlabeled samples around the hole
     tilt0: float = 0.0  # tilt std about the tool x and y axes (rad); the paper uses theta0 for all three
     regrasp: bool = False  # True: each labeled iteration its own grasp draw, labelled for that grasp
+    lighting: Lighting | None = None  # None: the cell's nominal light
 
 
 @dataclass(frozen=True)
@@ -219,6 +233,7 @@ class Evaluation:
     success_tolerance: float = 0.001  # success when z - z0 < this (m)
     timeout: float = 10.0  # (s)
     grasp: str = "fresh"  # "fresh" per trial, or "carry" the previous trial's (see schema)
+    lighting: Lighting | None = None  # None: the cell's nominal light
 
 
 @dataclass(frozen=True)
