@@ -42,6 +42,7 @@ class FakeCell:
         self._press = 0.0
         self.calls: list[str] = []  # what the pipeline asked of the cell, in order
         self.lights: list = []  # (cell time, light) of every set_lighting, in order
+        self.obstacles: list = []  # the boxes of every set_obstacles, in order
         self.closed = False
 
     # ------------------------------------------------------------ Robot
@@ -138,6 +139,9 @@ class FakeCell:
 
     def set_lighting(self, light) -> None:
         self.lights.append((self._time, light))
+
+    def set_obstacles(self, obstacles) -> None:
+        self.obstacles.append(tuple(obstacles or ()))
 
     def render(self) -> tuple[np.ndarray, np.ndarray]:
         # a blob that moves with the plug's offset from the hole: enough to tell two poses apart

@@ -48,6 +48,8 @@ def run_iteration(cell: Cell, plan: IterationPlan, limit: int | None = None) -> 
     final = cell.final_pose if plan.grip is None else cell.final_pose_for(plan.grip)
     rows: list[tuple] = []
     try:
+        if plan.obstacles:
+            cell.set_obstacles(plan.obstacles)
         cell.reset(plan.start, plan.grip)
         t0 = cell.time
         lights = LightSwitch(cell, plan.lights) if plan.lights else None
@@ -72,6 +74,8 @@ def run_iteration(cell: Cell, plan: IterationPlan, limit: int | None = None) -> 
     finally:
         if plan.lights:
             cell.set_lighting(None)
+        if plan.obstacles:
+            cell.set_obstacles(())
     return IterationRecord(plan.family, plan.index, _columns(rows, plan.index))
 
 

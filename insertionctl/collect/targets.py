@@ -31,6 +31,7 @@ import numpy as np
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.spec.grip import Grip, sample_grip
 from insertionctl.spec.lighting import Light, light_schedule, lighting_rng
+from insertionctl.spec.obstacles import Obstacle, obstacle_rng, sample_obstacles
 from insertionctl.spec.task import TaskSpec
 
 KINDS = ("high", "low", "unlabeled", "goal")
@@ -50,6 +51,7 @@ class IterationPlan:
     records: tuple[int, ...]  # samples per move; 0 = every period until reached or t_max
     grip: Grip | None = None  # how the plug is held; None: the nominal grasp
     lights: tuple[tuple[float, Light], ...] = ()  # (time from the start (s), light); empty: nominal light
+    obstacles: tuple[Obstacle, ...] = ()  # distractor boxes on the board; empty: none
 
 
 def iteration_rng(seed: int, family: int, index: int) -> np.random.Generator:
@@ -62,6 +64,13 @@ def _lights(spec: TaskSpec, seed: int, family: int, index: int, moves: int) -> t
     if lighting is None:
         return ()
     return light_schedule(lighting, lighting_rng(seed, family, index), moves * spec.collection.t_max)
+
+
+def _obstacles(spec: TaskSpec, seed: int, family: int, index: int) -> tuple[Obstacle, ...]:
+    o = spec.collection.obstacles
+    if o is None:
+        return ()
+    return sample_obstacles(o, spec.board, spec.socket, obstacle_rng(seed, family, index))
 
 
 def _orientation(spec: TaskSpec, final: Pose, rng: np.random.Generator) -> np.ndarray:
@@ -92,7 +101,7 @@ def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iteratio
     high = Pose(np.r_[x_high, z1], r_high)
     low = Pose(np.r_[x_low, z0], r_low)
     return IterationPlan(LABELED, index, start, (high, low), ("high", "low"), (0, 0), grip,
-                         _lights(spec, seed, LABELED, index, 2))
+                         _lights(spec, seed, LABELED, index, 2), _obstacles(spec, seed, LABELED, index))
 
 
 def unlabeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> IterationPlan:
@@ -108,7 +117,8 @@ def unlabeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iterat
 
     start, goal = pose(), pose()
     return IterationPlan(UNLABELED, index, start, (goal,), ("unlabeled",), (spec.collection.points_per_move,),
-                         lights=_lights(spec, seed, UNLABELED, index, 1))
+                         lights=_lights(spec, seed, UNLABELED, index, 1),
+                         obstacles=_obstacles(spec, seed, UNLABELED, index))
 
 
 def unlabeled_iterations(spec: TaskSpec, samples: int) -> int:

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from insertionctl.evaluate.trials import (drive, force_stats, grip_of, inserted_far_enough, start_trial, trial_lights,
-                                          trial_rng, _grip_tuple)
+from insertionctl.evaluate.trials import (clear_trial_variations, drive, force_stats, grip_of, inserted_far_enough,
+                                          place_trial_obstacles, start_trial, trial_lights, trial_rng, _grip_tuple)
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Cell, Observation
@@ -240,6 +240,7 @@ class SequenceRunner:
         results: list[StepResult] = []
         offset, yaw, start_time = np.zeros(3), 0.0, 0.0
         try:
+            place_trial_obstacles(cell, seed, trial)
             start, offset, yaw = start_trial(cell, rng, grip)
             lights = trial_lights(cell, seed, trial)
             policy.start(cell, start)
@@ -271,8 +272,7 @@ class SequenceRunner:
         except RobotError as exc:
             error = f"{type(exc).__name__}: {exc}"
         finally:
-            if ev.lighting is not None:
-                cell.set_lighting(None)
+            clear_trial_variations(cell)
         rows = [asdict(r) for r in results]
         for i in range(len(results), len(spec.steps)):
             rows.append({"step": i, "kind": spec.steps[i].kind, "success": False, "outcome": "not_run"})

@@ -28,11 +28,12 @@ from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Cell
 from insertionctl.spec.grip import Grip, sample_grip
 from insertionctl.spec.lighting import LightSwitch, light_schedule, lighting_rng
+from insertionctl.spec.obstacles import obstacle_rng, sample_obstacles
 
 GRASP_MODES = ("fresh", "carry")
 CONTACT_FORCE = 1.0  # N: above this the plug is in contact, for contact duration and mean force
 START_CLEARANCE = 0.002  # m: the lowest start has the pin tips this far above the board
-TRIAL_LIGHTING = 7  # lighting draws of trial i come from lighting_rng(seed, TRIAL_LIGHTING, i)
+TRIAL_VARIATION = 7  # scene-variation draws of trial i: lighting_rng / obstacle_rng(seed, TRIAL_VARIATION, i)
 
 
 @dataclass(frozen=True)
@@ -122,6 +123,7 @@ def run_trial(cell: Cell, policy, trial: int, seed: int, grip: Grip, recorder=No
     steps = 0
     offset, yaw = np.zeros(3), 0.0
     try:
+        place_trial_obstacles(cell, seed, trial)
         start, offset, yaw = start_trial(cell, rng, grip)
         lights = trial_lights(cell, seed, trial)
         policy.start(cell, start)
@@ -140,8 +142,24 @@ def run_trial(cell: Cell, policy, trial: int, seed: int, grip: Grip, recorder=No
                      float("nan"), float("nan"), tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),
                      False, _grip_tuple(grip), f"{type(exc).__name__}: {exc}", start_grip=_grip_tuple(grip))
     finally:
-        if ev.lighting is not None:
-            cell.set_lighting(None)
+        clear_trial_variations(cell)
+
+
+def place_trial_obstacles(cell: Cell, seed: int, trial: int) -> None:
+    """Put the task's `evaluation.obstacles` for this trial on the board (none when off)."""
+    o = cell.spec.evaluation.obstacles
+    if o is not None:
+        cell.set_obstacles(sample_obstacles(o, cell.spec.board, cell.spec.socket,
+                                            obstacle_rng(seed, TRIAL_VARIATION, trial)))
+
+
+def clear_trial_variations(cell: Cell) -> None:
+    """Back to the bare, nominally lit scene, as a trial without variations finds it."""
+    ev = cell.spec.evaluation
+    if ev.lighting is not None:
+        cell.set_lighting(None)
+    if ev.obstacles is not None:
+        cell.set_obstacles(())
 
 
 def trial_lights(cell: Cell, seed: int, trial: int) -> LightSwitch | None:
@@ -149,7 +167,7 @@ def trial_lights(cell: Cell, seed: int, trial: int) -> LightSwitch | None:
     lighting = cell.spec.evaluation.lighting
     if lighting is None:
         return None
-    schedule = light_schedule(lighting, lighting_rng(seed, TRIAL_LIGHTING, trial), cell.spec.evaluation.timeout)
+    schedule = light_schedule(lighting, lighting_rng(seed, TRIAL_VARIATION, trial), cell.spec.evaluation.timeout)
     return LightSwitch(cell, schedule)
 
 

@@ -156,6 +156,10 @@ class Cell(Robot, GroundTruth, Registration, Protocol):
     def render(self) -> tuple[np.ndarray, np.ndarray]:
         """The stereo pair now (ValueError where the cell has no cameras)."""
 
+    def set_obstacles(self, obstacles) -> None:
+        """Put these distractor boxes (`spec.obstacles.Obstacle`) on the board, replacing any
+        before; empty: none. A cell that cannot place them raises RobotError for any."""
+
     def set_lighting(self, light) -> None:
         """Light the scene with `light` (a `spec.lighting.Light`) from now on; None: the
         nominal light. A cell whose light cannot be set raises RobotError for anything else."""

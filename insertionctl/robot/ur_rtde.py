@@ -323,6 +323,10 @@ class URCell:
         return self._inserted_plug
 
     # ---------------------------------------------------------------- pictures
+    def set_obstacles(self, obstacles) -> None:
+        if obstacles:  # a person places real ones; refused before a run starts
+            raise RobotError("a real cell cannot place obstacles; remove the task's obstacles")
+
     def set_lighting(self, light) -> None:
         if light is not None:  # the room's light is what it is; refused before a run starts
             raise RobotError("a real cell cannot change its lighting; remove the task's lighting")

@@ -76,6 +76,7 @@ class SimCell:
             self.renderer = StereoRenderer(self.cfg.cameras)
             self.render_bodies = build_scene(self.renderer.client, spec, self.inserted_plug, physics=False)
             self._render_fingers = self._build_render_fingers()
+        self._obstacle_bodies: list[tuple[int, int]] = []
         self._steps = 0
         self._q = HOME_Q.copy()
         self._dq = np.zeros(6)
@@ -236,7 +237,29 @@ class SimCell:
     def grip_drift(self) -> float:
         return self.grasp.drift(self.pose(), self.plug_pose())
 
-    # ---------------------------------------------------------------- rendering
+    # ---------------------------------------------------------------- scene variations
+    def set_obstacles(self, obstacles) -> None:
+        """Replace the distractor boxes on the board by `obstacles` (spec.obstacles.Obstacle;
+        empty: none), in the physics and the camera client."""
+        from insertionctl.geometry.primitives import Box
+        from insertionctl.sim.bodies import create_body
+        from insertionctl.sim.scene import MOVING_GROUP, STATIC_GROUP
+        from insertionctl.spec.frames import board_in_world
+
+        for client, body in self._obstacle_bodies:
+            pb.removeBody(body, physicsClientId=client)
+        self._obstacle_bodies = []
+        board = board_in_world(self.spec.board)
+        clients = [(self.client, True)] + ([(self.renderer.client, False)] if self.renderer is not None else [])
+        for o in obstacles or ():
+            part = [Box((o.size[0] / 2, o.size[1] / 2, o.size[2] / 2), (0.0, 0.0, 0.0), 0.0)]
+            pose = board @ Pose.from_xyz_rpy((o.center[0], o.center[1], o.size[2] / 2), (0.0, 0.0, o.yaw))
+            for client, physics in clients:
+                body = create_body(client, part, pose, list(o.rgba), collision=physics, friction=self.spec.board.friction)
+                if physics:  # like the board: it meets the arm and the plug, not the board
+                    pb.setCollisionFilterGroupMask(body, -1, STATIC_GROUP, MOVING_GROUP, physicsClientId=client)
+                self._obstacle_bodies.append((client, body))
+
     def set_lighting(self, light: Light | None) -> None:
         """Render the wrist views under `light` from now on (None: the nominal light)."""
         if self.renderer is not None:

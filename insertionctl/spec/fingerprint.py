@@ -26,9 +26,10 @@ def spec_dict(spec: TaskSpec) -> dict:
     d.pop("source", None)
     if d["socket"].get("chamfer") == 0.0:  # added later: a spec without a bevel keeps its hash
         d["socket"].pop("chamfer")
-    for section in ("collection", "evaluation"):  # added later: nominal light keeps the hash
-        if d[section].get("lighting", 0) is None:
-            d[section].pop("lighting")
+    for section in ("collection", "evaluation"):  # added later: left out while off, keeping the hash
+        for name in ("lighting", "obstacles"):
+            if d[section].get(name, 0) is None:
+                d[section].pop(name)
     for section, key in (("socket", "holes"), ("plug", "pins")):
         for item in d[section][key]:
             for name in _LATER_EMPTY[key]:

@@ -318,6 +318,41 @@ def _lighting(doc) -> task.Lighting | None:
                          doc.color_spread, doc.shadow_chance, doc.changes)
 
 
+def _obstacles(doc) -> task.Obstacles | None:
+    if doc is None:
+        return None
+    return task.Obstacles(tuple(doc.count), (mm(doc.size_mm[0]), mm(doc.size_mm[1])),
+                          (mm(doc.height_mm[0]), mm(doc.height_mm[1])), mm(doc.keep_out_mm), mm(doc.reach_mm),
+                          tuple(_rgba(c) for c in doc.colors))
+
+
+def _check_obstacles(section: str):
+    def check(doc) -> Iterator[Finding]:
+        o = doc.obstacles
+        if o is None:
+            return
+        for name in ("count", "size_mm", "height_mm"):
+            lo, hi = getattr(o, name)
+            if lo > hi:
+                yield (section, "obstacles", name), f"must be [low, high] with low <= high (got [{_num(lo)}, {_num(hi)}])"
+        if o.reach_mm <= o.keep_out_mm:
+            yield (section, "obstacles", "reach_mm"), (f"must be > keep_out_mm {_num(o.keep_out_mm)} "
+                                                       f"(got {_num(o.reach_mm)})")
+    return check
+
+
+def _check_obstacles_clear_of_the_start(evaluation, plug) -> Iterator[Finding]:
+    """A trial starts up to b_xy beside the socket: no box may stand where the plug starts."""
+    o = evaluation.obstacles
+    if o is None or plug.body_size_mm is None:
+        return
+    need = math.hypot(plug.body_size_mm[0], plug.body_size_mm[1]) / 2 + math.hypot(evaluation.b_xy_mm, evaluation.b_xy_mm)
+    if o.keep_out_mm < need:
+        yield ("evaluation", "obstacles", "keep_out_mm"), (
+            f"must be >= {_num(round(need, 3))}, the plug body's half diagonal plus the start's reach b_xy "
+            f"(got {_num(o.keep_out_mm)})")
+
+
 def _check_lighting(section: str):
     def check(doc) -> Iterator[Finding]:
         lighting = doc.lighting
@@ -524,6 +559,9 @@ _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("socket", "steps"), _check_steps),
     (("collection",), _check_lighting("collection")),
     (("evaluation",), _check_lighting("evaluation")),
+    (("collection",), _check_obstacles("collection")),
+    (("evaluation",), _check_obstacles("evaluation")),
+    (("evaluation", "plug"), _check_obstacles_clear_of_the_start),
 ]
 
 
@@ -631,11 +669,11 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
         final_pose=final,
         steps=steps,
         collection=task.Collection(mm(c.r0_mm), deg(c.theta0_deg), mm(c.z_max_mm), c.iterations, c.t_max_s, c.points_per_move, c.unlabeled,
-                                   deg(c.tilt0_deg), c.regrasp, _lighting(c.lighting)),
+                                   deg(c.tilt0_deg), c.regrasp, _lighting(c.lighting), _obstacles(c.obstacles)),
         execution=task.Execution(e.policy, mm(e.transition_radius_mm), e.lowering_rate, mm(e.z_final_mm), e.step_period_s,
                                  deg(e.turn_rate_deg_s), e.similarity, e.similarity_threshold, deg(e.turn_overshoot_deg),
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm)),
         evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s,
-                                   v.grasp, _lighting(v.lighting)),
+                                   v.grasp, _lighting(v.lighting), _obstacles(v.obstacles)),
         source=source,
     )

@@ -83,6 +83,7 @@ MAX_COUNT = 1_000_000  # iterations, samples, trials
 MAX_LIGHT_FACTOR = 4.0  # scales the cell's nominal light; beyond, images are white
 MAX_LIGHT_SPREAD_DEG = 80.0  # from the nominal direction, which points down from above
 MAX_LIGHT_CHANGES = 20
+MAX_OBSTACLES = 12  # distractors on the board per trial or iteration
 
 Length = Annotated[float, Field(ge=-MAX_LENGTH_MM, le=MAX_LENGTH_MM)]
 PositiveLength = Annotated[float, Field(gt=0, le=MAX_LENGTH_MM)]
@@ -325,6 +326,23 @@ class LightingDoc(_Doc):
         0, description="Times the light is drawn again at a random moment within the trial or iteration; 0: one light each.")
 
 
+LengthRange = Annotated[list[PositiveLength], Field(min_length=2, max_length=2)]
+CountRange = Annotated[list[Annotated[int, Field(ge=0, le=MAX_OBSTACLES)]], Field(min_length=2, max_length=2)]
+
+
+class ObstaclesDoc(_Doc):
+    """Distractor boxes on the board around the socket, drawn afresh per trial (or per
+    collection iteration): count, size and place, kept clear of the socket."""
+
+    count: CountRange = Field([1, 4], description="Range of the number of boxes, drawn uniformly.")
+    size_mm: LengthRange = Field([8.0, 25.0], description="Range of each box's side lengths in x and y (mm), each drawn uniformly.")
+    height_mm: LengthRange = Field([5.0, 30.0], description="Range of each box's height above the board (mm).")
+    keep_out_mm: PositiveLength = Field(25.0, description="No part of a box comes closer than this to the socket's origin (mm).")
+    reach_mm: PositiveLength = Field(70.0, description="Every box's centre lies within this distance of the socket's origin (mm), and on the board.")
+    colors: list[Color] = Field(["red", "green", "blue", "yellow", "white", "black"], min_length=1, max_length=32,
+                                description="Each box takes one of these colours, drawn uniformly.")
+
+
 class CollectionDoc(_Doc):
     # the paper's r_0 = 10 mm and theta_0 = 10 deg are "maximum" values; read as the std, they
     # put most board-touching samples beyond the +-5 mm execution starts from, where the policy
@@ -343,6 +361,8 @@ class CollectionDoc(_Doc):
                            "TCP pose). false: every sample shares the nominal grasp, one registration as in the paper.")
     lighting: LightingDoc | None = Field(None, description="Vary the light between iterations (and within them); "
                                                            "null: the cell's nominal light. Part of the scene: it changes the data.")
+    obstacles: ObstaclesDoc | None = Field(None, description="Distractor boxes around the socket, drawn per iteration; null: "
+                                                             "none. Part of the scene: it changes the data.")
 
 
 class ExecutionDoc(_Doc):
@@ -376,6 +396,8 @@ class EvaluationDoc(_Doc):
                              "is one draw for the whole run unless the plug slips.")
     lighting: LightingDoc | None = Field(None, description="Vary the light between trials (and within them); null: the "
                                                            "cell's nominal light. Evaluation only: it retrains nothing.")
+    obstacles: ObstaclesDoc | None = Field(None, description="Distractor boxes around the socket, drawn per trial; null: none. "
+                                                             "Evaluation only: it retrains nothing.")
 
 
 # --- the document --------------------------------------------------------------------------

@@ -193,6 +193,18 @@ class Lighting:
 
 
 @dataclass(frozen=True)
+class Obstacles:
+    """Distractor boxes around the socket (see spec.obstacles)."""
+
+    count: tuple[int, int] = (1, 4)
+    size: tuple[float, float] = (0.008, 0.025)  # side lengths in x and y (m)
+    height: tuple[float, float] = (0.005, 0.030)  # (m)
+    keep_out: float = 0.025  # no part closer to the socket origin (m)
+    reach: float = 0.070  # centres within this of the socket origin (m)
+    colors: tuple[RGBA, ...] = ((0.8, 0.1, 0.1, 1.0),)
+
+
+@dataclass(frozen=True)
 class Collection:
     """Algorithm 1 parameters (General Backward Learning)."""
 
@@ -206,6 +218,7 @@ class Collection:
     tilt0: float = 0.0  # tilt std about the tool x and y axes (rad); the paper uses theta0 for all three
     regrasp: bool = False  # True: each labeled iteration its own grasp draw, labelled for that grasp
     lighting: Lighting | None = None  # None: the cell's nominal light
+    obstacles: Obstacles | None = None  # None: a bare board
 
 
 @dataclass(frozen=True)
@@ -234,6 +247,7 @@ class Evaluation:
     timeout: float = 10.0  # (s)
     grasp: str = "fresh"  # "fresh" per trial, or "carry" the previous trial's (see schema)
     lighting: Lighting | None = None  # None: the cell's nominal light
+    obstacles: Obstacles | None = None  # None: a bare board
 
 
 @dataclass(frozen=True)
