@@ -166,3 +166,15 @@ def test_a_real_cell_refuses_a_task_that_varies_the_light_before_connecting():
     # the address is never dialled: the refusal comes first (no driver is installed here either)
     with pytest.raises(BadInput, match="evaluation.lighting: a real cell.s light and board cannot be set"):
         open_cell(spec, RealConfig(URConfig(host="192.0.2.1"), CameraConfig()))
+
+
+def test_reports_tell_varied_runs_from_plain_ones():
+    from insertionctl.evaluate.report import policy_label
+    from insertionctl.evaluate.runner import scene_conditions
+
+    spec = load_task(resolve_task("square_peg"))
+    assert scene_conditions(spec) == {}
+    assert scene_conditions(_with(spec, evaluation=LIT)) == {"conditions": ["lighting"]}
+    both = scene_conditions(_with(spec, evaluation=LIT, collection=LIT))
+    assert policy_label({"policy": "delta", **both}) == "delta (lighting, data with lighting)"
+    assert policy_label({"policy": "delta", "bounded": True}) == "delta (bounded)"

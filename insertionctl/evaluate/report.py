@@ -76,8 +76,13 @@ def steps_table(steps: list[dict]) -> str:
 
 
 def policy_label(summary: dict) -> str:
-    """The policy as tables and plots name it: a bounded run apart from the same policy unbounded."""
-    return summary["policy"] + (" (bounded)" if summary.get("bounded") else "")
+    """The policy as tables and plots name it: a bounded run apart from the same policy
+    unbounded, and runs under scene variations apart from plain ones."""
+    notes = ["bounded"] if summary.get("bounded") else []
+    notes += summary.get("conditions") or []
+    if summary.get("data_conditions"):
+        notes.append("data with " + " and ".join(summary["data_conditions"]))
+    return summary["policy"] + (f" ({', '.join(notes)})" if notes else "")
 
 
 def markdown_table(summaries: list[dict]) -> str:

@@ -197,6 +197,7 @@ def prepare_evaluation(config: EvalConfig) -> Evaluation:
             "sequence": [s.kind for s in spec.steps] if sequence else ["insert"],
             "bounded": bool(bounded and policy_name in LEARNED),
             "cell": None if cell is None else cell_key(cell)}
+    meta.update(scene_conditions(spec))
     _check_resume(out, meta)
     return Evaluation(spec, policy_name, trials, seed, out, model, record, regrasp, grasp, sequence, meta,
                       meta["bounded"], cell, executor)
@@ -216,6 +217,21 @@ def _check_cameras(cell, model) -> None:
 
 
 # what the trials already in a run folder must share with the ones a resume would add
+VARIATIONS = ("lighting", "obstacles")
+
+
+def scene_conditions(spec: TaskSpec) -> dict:
+    """The scene variations the trials run under (`conditions`) and those in the task's
+    collection (`data_conditions`), for reports to tell the runs apart; none: nothing, so a
+    summary without variations is what it was."""
+    out = {}
+    for key, section in (("conditions", spec.evaluation), ("data_conditions", spec.collection)):
+        on = [v for v in VARIATIONS if getattr(section, v) is not None]
+        if on:
+            out[key] = on
+    return out
+
+
 RESUME_KEYS = ("task", "policy", "seed", "grasp", "regrasp_on_failure", "checkpoint", "sequence", "bounded", "cell")
 
 
