@@ -174,6 +174,24 @@ def test_several_tasks_without_seeds_are_a_benchmark(tmp_path):
                                         f"--out {tmp_path / 'runs'}", False)
 
 
+def test_runs_under_scene_variations_are_reported_but_are_not_benchmark_rows(tmp_path):
+    """A robustness study runs the same task, seed and policy under several conditions: each
+    gets its own row in report.md, and none is mistaken for a duplicate benchmark run."""
+    root = make_benchmark(tmp_path / "bench")
+    for name, extra in (("lit", {"conditions": ["lighting"]}),
+                        ("matched", {"conditions": ["lighting"], "data_conditions": ["lighting"]})):
+        write_summary(tmp_path / name / "usb" / "seed0" / "eval" / "delta", {"task": "usb", "policy": "delta", **extra},
+                      trial_rows(150, 200, 2.0, 9.0, 3.0))
+    found = find_summaries([root, tmp_path / "lit", tmp_path / "matched"])
+    assert benchmark.build(found).learned[("usb", 0)].summary["successes"] == 198
+    result = runner.invoke(app, ["report", str(root), str(tmp_path / "lit"), str(tmp_path / "matched"),
+                                 "--out", str(tmp_path / "rep")])
+    assert result.exit_code == 0, result.output
+    report = (tmp_path / "rep" / "report.md").read_text()
+    assert "| usb | delta (lighting) | 150/200" in report
+    assert "| usb | delta (lighting, data with lighting) | 150/200" in report
+
+
 @pytest.mark.parametrize("damage, message", [
     ("usb/seed1/eval/spiral/summary.json", "summary.json: not an eval summary"),
     ("usb/seed0/train/validation.json", "validation.json: not a validation report"),

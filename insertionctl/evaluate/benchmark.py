@@ -66,11 +66,13 @@ def _run_of(f: Path, summary: dict) -> Run | None:
 
 def benchmark_runs(found: list[tuple[Path, dict]]) -> list[Run]:
     """The runs of `found` that make a benchmark (some under seedS, or of several tasks), or [].
-    The same file reached twice (`report runs/bench runs/bench/usb`) counts once."""
+    The same file reached twice (`report runs/bench runs/bench/usb`) counts once. Runs under
+    scene variations are robustness studies, not benchmark rows."""
     runs, seen = [], set()
     for f, summary in found:
         run = _run_of(Path(f), summary)
-        if run is not None and Path(f).resolve() not in seen:
+        varied = summary.get("conditions") or summary.get("data_conditions")
+        if run is not None and not varied and Path(f).resolve() not in seen:
             seen.add(Path(f).resolve())
             runs.append(run)
     if any(r.seed is not None for r in runs) or len({r.task for r in runs}) > 1:
