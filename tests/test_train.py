@@ -311,3 +311,17 @@ def test_end_to_end_training_beats_the_mean_baseline(trained_square_peg):
     assert last[0] < first[0]
     assert (out / "losses.png").stat().st_size > 1000
     assert "mean baseline" in (out / "validation.md").read_text()
+
+
+def test_a_training_after_an_evaluation_gets_its_cores_back(dataset, tmp_path, restore_torch_threads):
+    """`run` trains task after task (or seed after seed) in one process, and an evaluation
+    between them leaves torch on one thread for batch-1 inference. A training with threads 0
+    must get all of torch's start-up threads again, or it runs slower and sums in another order
+    than the same training run alone, and its weights differ from that run's."""
+    from insertionctl.learn.threads import STARTUP_THREADS
+
+    torch.set_num_threads(1)  # as policy.learned.LearnedModel leaves it
+    Trainer(_recipe(threads=0), [dataset], tmp_path / "t")
+    assert torch.get_num_threads() == STARTUP_THREADS
+    Trainer(_recipe(threads=1), [dataset], tmp_path / "u")
+    assert torch.get_num_threads() == 1

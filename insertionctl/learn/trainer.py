@@ -29,6 +29,7 @@ from insertionctl.learn.export import export_policy
 from insertionctl.layout import CHECKPOINT
 from insertionctl.learn.model import InsertionNet, ModelConfig
 from insertionctl.learn.recipe import Recipe
+from insertionctl.learn.threads import use_threads
 from insertionctl.spec.fingerprint import content_hash
 
 SCALE = np.array([1e3, 1e3, 1e3, np.rad2deg(1), np.rad2deg(1), np.rad2deg(1)])  # m, rad -> mm, deg
@@ -113,8 +114,7 @@ class Trainer:
         self.t = t = recipe.train
         self.out = Path(out)
         self.device = pick_device(device or t.device)
-        if t.threads:
-            torch.set_num_threads(t.threads)
+        use_threads(t.threads)
         self.data = TrainingData(dataset_paths, t.val_fraction, t.seed, t.cache_mb)
         torch.manual_seed(t.seed)
         self.model_cfg = ModelConfig(image_size=t.image_size, momentum=t.momentum)

@@ -10,6 +10,7 @@ import torch
 from insertionctl.learn.augment import resize
 from insertionctl.files import artifact_file
 from insertionctl.learn.checkpoint import CheckpointError, check_weights, load_checkpoint
+from insertionctl.learn.threads import use_threads
 from insertionctl.learn.export import MANIFEST, inference_weights, is_policy, load_policy
 from insertionctl.learn.data import Normalization, stack_images
 from insertionctl.learn.model import InsertionNet, ModelConfig
@@ -26,7 +27,7 @@ class LearnedModel:
         # beside the simulator, or beside a second evaluation, slows the trials down badly
         # (docs/decisions/0017-batch-1-cpu-inference.md)
         if device == "cpu" and threads:
-            torch.set_num_threads(threads)
+            use_threads(threads)
         if is_policy(checkpoint):
             ck = load_policy(checkpoint)
             self.path = path = artifact_file(checkpoint, MANIFEST)
