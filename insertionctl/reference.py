@@ -159,7 +159,6 @@ def refresh(text: str, root: Path = Path(".")) -> str:
 
 
 def main(argv: list[str]) -> int:
-    changed = 0
     for name in argv:
         path = Path(name)
         text = path.read_text(encoding="utf-8")
@@ -167,7 +166,6 @@ def main(argv: list[str]) -> int:
         if new != text:
             path.write_text(new, encoding="utf-8")
             print(f"updated {path}")
-            changed += 1
     return 0
 
 

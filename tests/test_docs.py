@@ -51,7 +51,7 @@ def test_the_renderer_follows_the_schema():
     r = reference._Renderer(Probe.model_json_schema())
     text = "\n".join(r.table("", Probe.model_json_schema()))
     assert "| `width_mm` | number (> 0, ≤ 5000) | `3.0` | A probe field (mm). |" in text
-    assert "list of [`parts[]`](#parts) , at most 4".replace(" ,", ",") in text
+    assert "list of [`parts[]`](#parts), at most 4" in text
     assert [p for p, _ in r.sections] == ["parts[]"]
 
 

@@ -30,8 +30,8 @@ import numpy as np
 
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.spec.grip import Grip, sample_grip
-from insertionctl.spec.lighting import Light, light_schedule, lighting_rng
-from insertionctl.spec.obstacles import Obstacle, obstacle_rng, sample_obstacles
+from insertionctl.spec.lighting import Light, lights_for
+from insertionctl.spec.obstacles import Obstacle, obstacles_for
 from insertionctl.spec.task import TaskSpec
 
 KINDS = ("high", "low", "unlabeled", "goal")
@@ -58,19 +58,12 @@ def iteration_rng(seed: int, family: int, index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(family, index)))
 
 
-def _lights(spec: TaskSpec, seed: int, family: int, index: int, moves: int) -> tuple[tuple[float, Light], ...]:
-    """The iteration's lights, from their own stream, so the targets do not depend on them."""
-    lighting = spec.collection.lighting
-    if lighting is None:
-        return ()
-    return light_schedule(lighting, lighting_rng(seed, family, index), moves * spec.collection.t_max)
-
-
-def _obstacles(spec: TaskSpec, seed: int, family: int, index: int) -> tuple[Obstacle, ...]:
-    o = spec.collection.obstacles
-    if o is None:
-        return ()
-    return sample_obstacles(o, spec.board, spec.socket, obstacle_rng(seed, family, index))
+def _variations(spec: TaskSpec, seed: int, family: int, index: int, moves: int) -> dict:
+    """The iteration's lights and boxes, from their own streams, so the targets do not depend
+    on them."""
+    c = spec.collection
+    return {"lights": lights_for(c.lighting, seed, family, index, moves * c.t_max),
+            "obstacles": obstacles_for(c.obstacles, spec.board, spec.socket, seed, family, index)}
 
 
 def _orientation(spec: TaskSpec, final: Pose, rng: np.random.Generator) -> np.ndarray:
@@ -101,7 +94,7 @@ def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iteratio
     high = Pose(np.r_[x_high, z1], r_high)
     low = Pose(np.r_[x_low, z0], r_low)
     return IterationPlan(LABELED, index, start, (high, low), ("high", "low"), (0, 0), grip,
-                         _lights(spec, seed, LABELED, index, 2), _obstacles(spec, seed, LABELED, index))
+                         **_variations(spec, seed, LABELED, index, 2))
 
 
 def unlabeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> IterationPlan:
@@ -117,8 +110,7 @@ def unlabeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iterat
 
     start, goal = pose(), pose()
     return IterationPlan(UNLABELED, index, start, (goal,), ("unlabeled",), (spec.collection.points_per_move,),
-                         lights=_lights(spec, seed, UNLABELED, index, 1),
-                         obstacles=_obstacles(spec, seed, UNLABELED, index))
+                         **_variations(spec, seed, UNLABELED, index, 1))
 
 
 def unlabeled_iterations(spec: TaskSpec, samples: int) -> int:

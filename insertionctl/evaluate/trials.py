@@ -27,8 +27,8 @@ from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Cell
 from insertionctl.spec.grip import Grip, sample_grip
-from insertionctl.spec.lighting import LightSwitch, light_schedule, lighting_rng
-from insertionctl.spec.obstacles import obstacle_rng, sample_obstacles
+from insertionctl.spec.lighting import LightSwitch, lights_for
+from insertionctl.spec.obstacles import obstacles_for
 
 GRASP_MODES = ("fresh", "carry")
 CONTACT_FORCE = 1.0  # N: above this the plug is in contact, for contact duration and mean force
@@ -147,10 +147,9 @@ def run_trial(cell: Cell, policy, trial: int, seed: int, grip: Grip, recorder=No
 
 def place_trial_obstacles(cell: Cell, seed: int, trial: int) -> None:
     """Put the task's `evaluation.obstacles` for this trial on the board (none when off)."""
-    o = cell.spec.evaluation.obstacles
-    if o is not None:
-        cell.set_obstacles(sample_obstacles(o, cell.spec.board, cell.spec.socket,
-                                            obstacle_rng(seed, TRIAL_VARIATION, trial)))
+    spec = cell.spec
+    if spec.evaluation.obstacles is not None:
+        cell.set_obstacles(obstacles_for(spec.evaluation.obstacles, spec.board, spec.socket, seed, TRIAL_VARIATION, trial))
 
 
 def clear_trial_variations(cell: Cell) -> None:
@@ -164,11 +163,9 @@ def clear_trial_variations(cell: Cell) -> None:
 
 def trial_lights(cell: Cell, seed: int, trial: int) -> LightSwitch | None:
     """Light the trial as the task's `evaluation.lighting` draws it (None: nominal light)."""
-    lighting = cell.spec.evaluation.lighting
-    if lighting is None:
-        return None
-    schedule = light_schedule(lighting, lighting_rng(seed, TRIAL_VARIATION, trial), cell.spec.evaluation.timeout)
-    return LightSwitch(cell, schedule)
+    ev = cell.spec.evaluation
+    schedule = lights_for(ev.lighting, seed, TRIAL_VARIATION, trial, ev.timeout)
+    return LightSwitch(cell, schedule) if schedule else None
 
 
 def inserted_far_enough(cell: Cell, obs) -> bool:

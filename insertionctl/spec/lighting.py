@@ -72,6 +72,12 @@ def light_schedule(cfg: Lighting, rng: np.random.Generator, duration: float) -> 
     return ((0.0, first),) + tuple((float(t), sample_light(cfg, rng)) for t in times)
 
 
+def lights_for(cfg: Lighting | None, seed: int, family: int, index: int,
+               duration: float) -> tuple[tuple[float, Light], ...]:
+    """The schedule of one trial or iteration lasting `duration` (s); empty where `cfg` is off."""
+    return () if cfg is None else light_schedule(cfg, lighting_rng(seed, family, index), duration)
+
+
 class LightSwitch:
     """Applies a schedule to a cell as its clock passes each change; `update` once per step."""
 

@@ -326,16 +326,22 @@ def _obstacles(doc) -> task.Obstacles | None:
                           tuple(_rgba(c) for c in doc.colors))
 
 
-def _check_obstacles(section: str):
+# the [low, high] pairs of each scene variation
+_RANGES = {"lighting": ("intensity", "ambient"), "obstacles": ("count", "size_mm", "height_mm")}
+
+
+def _check_variations(section: str):
+    """Every [low, high] of `section`'s scene variations in order, and obstacles' reach past
+    their keep-out."""
     def check(doc) -> Iterator[Finding]:
+        for variation, names in _RANGES.items():
+            block = getattr(doc, variation)
+            for name in names if block is not None else ():
+                lo, hi = getattr(block, name)
+                if lo > hi:
+                    yield (section, variation, name), f"must be [low, high] with low <= high (got [{_num(lo)}, {_num(hi)}])"
         o = doc.obstacles
-        if o is None:
-            return
-        for name in ("count", "size_mm", "height_mm"):
-            lo, hi = getattr(o, name)
-            if lo > hi:
-                yield (section, "obstacles", name), f"must be [low, high] with low <= high (got [{_num(lo)}, {_num(hi)}])"
-        if o.reach_mm <= o.keep_out_mm:
+        if o is not None and o.reach_mm <= o.keep_out_mm:
             yield (section, "obstacles", "reach_mm"), (f"must be > keep_out_mm {_num(o.keep_out_mm)} "
                                                        f"(got {_num(o.reach_mm)})")
     return check
@@ -351,16 +357,6 @@ def _check_obstacles_clear_of_the_start(evaluation, plug) -> Iterator[Finding]:
         yield ("evaluation", "obstacles", "keep_out_mm"), (
             f"must be >= {_num(round(need, 3))}, the plug body's half diagonal plus the start's reach b_xy "
             f"(got {_num(o.keep_out_mm)})")
-
-
-def _check_lighting(section: str):
-    def check(doc) -> Iterator[Finding]:
-        lighting = doc.lighting
-        for name in ("intensity", "ambient") if lighting is not None else ():
-            lo, hi = getattr(lighting, name)
-            if lo > hi:
-                yield (section, "lighting", name), f"must be [low, high] with low <= high (got [{_num(lo)}, {_num(hi)}])"
-    return check
 
 
 def _check_chamfer(socket) -> Iterator[Finding]:
@@ -557,10 +553,8 @@ _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("socket", "plug", "grasp"), _check_grasp),
     (("board", "socket"), _check_lock),
     (("socket", "steps"), _check_steps),
-    (("collection",), _check_lighting("collection")),
-    (("evaluation",), _check_lighting("evaluation")),
-    (("collection",), _check_obstacles("collection")),
-    (("evaluation",), _check_obstacles("evaluation")),
+    (("collection",), _check_variations("collection")),
+    (("evaluation",), _check_variations("evaluation")),
     (("evaluation", "plug"), _check_obstacles_clear_of_the_start),
 ]
 

@@ -36,6 +36,12 @@ def obstacle_rng(seed: int, family: int, index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(OBSTACLE_STREAM, family, index)))
 
 
+def obstacles_for(cfg: Obstacles | None, board: Board, socket: Socket, seed: int, family: int,
+                  index: int) -> tuple[Obstacle, ...]:
+    """The boxes of one trial or iteration; none where `cfg` is off."""
+    return () if cfg is None else sample_obstacles(cfg, board, socket, obstacle_rng(seed, family, index))
+
+
 def _on_board(board: Board, xy: np.ndarray, r: float) -> bool:
     return bool(abs(xy[0]) + r <= board.size[0] / 2 and abs(xy[1]) + r <= board.size[1] / 2)
 

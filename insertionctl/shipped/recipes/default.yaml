@@ -1,4 +1,4 @@
-# The default recipe: a schedule sized for a laptop CPU at 64 px (timings: docs/recipes.md).
+# The default recipe: a schedule sized for a laptop CPU at 64 px (stage times: docs/results/README.md).
 name: default
 description: >
   Laptop-CPU schedule. One network with the Delta and Relation losses, batch 64 sharing one

@@ -3,7 +3,7 @@
 name: paper
 description: >
   InsertionNet 2.0 schedule (section "Experimental Setup"): 1500 steps of batch 64 with all
-  three losses. Slow on a laptop CPU (timings: docs/recipes.md), minutes on a GPU.
+  three losses. Slow on a laptop CPU.
 train:
   image_size: 64
   batch_size: 64
