@@ -17,6 +17,7 @@ import typer
 from insertionctl.cli_common import EXIT_BUSY, EXIT_INTERRUPTED, EXIT_SPEC, bad as _bad, err, out
 from insertionctl.cli_cell import CELL_HELP, cell_app, load_cell_or_exit
 from insertionctl.cli_common import InsertionctlError, fail as _fail, print_problems as _print_problems
+from insertionctl.cli_experiment import experiment
 from insertionctl.cli_common import EXECUTOR_HELP, RAY_ADDRESS_HELP, WORKERS_HELP, connect_or_exit, executor_or_exit
 from insertionctl.files import BadInput, FolderBusy, check_out_file, check_out_folder, folder_lock
 from insertionctl.layout import RunLayout
@@ -223,6 +224,7 @@ def show(
 dataset_app = typer.Typer(help="Inspect collected datasets.", no_args_is_help=True)
 app.add_typer(dataset_app, name="dataset")
 app.add_typer(cell_app, name="cell")
+app.command()(experiment)
 
 
 def _open_dataset_or_exit(path: Path):
@@ -679,9 +681,7 @@ def run(
     Several tasks (`run tasks/*.yaml`) and training seeds (`--seeds 0,1`) run one after the
     other, each in its own folder; every plan is checked before the first stage runs. With
     --executor ray they run at once on the cluster, each stage as soon as its inputs are made."""
-    from rich.table import Table
-
-    from insertionctl.pipeline import STAGE_KINDS, execute, plan, run_targets
+    from insertionctl.pipeline import STAGE_KINDS, plan, run_targets
 
     given = list(paths or []) + [t for t in (task.split(",") if task else []) if t]
     if not given:
@@ -705,16 +705,27 @@ def run(
     except (BadInput, SpecError) as e:
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_SPEC) from None
+    run_plans(plans, dry_run, ex, cell_file)
+
+
+def run_plans(plans, dry_run: bool, ex, cell_file) -> list:
+    """Print every plan, then (unless a dry run) run their stale stages: one after another
+    here, at once with Ray. [(target, rows)] of what ran; exits as `run` does on a failure
+    or Ctrl-C. `run` and `experiment` both run through here."""
+    from rich.table import Table
+
+    from insertionctl.pipeline import execute
+
     for target, stages in plans:
         seed = "" if target.seed is None else f", seed {target.seed}"
-        t = Table(title=f"plan: {target.spec.name} with recipe {r.name}{seed} in {target.folder}")
+        t = Table(title=f"plan: {target.spec.name} with recipe {target.recipe.name}{seed} in {target.folder}")
         for col in ("stage", "status", "key", "folder"):
             t.add_column(col)
         for s in stages:
             t.add_row(s.name, s.status, s.key, str(s.folder))
         out.print(t)
     if dry_run:
-        return
+        return []
     connect_or_exit(ex)
 
     def progress_factory(label, total):
@@ -745,6 +756,7 @@ def run(
                     s = None
             if s:
                 _print_summary(s, "completed" if "steps" in s else "inserted")
+    return done
 
 
 def _run_on_cluster(plans, cell_file, ex):

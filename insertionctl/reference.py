@@ -13,7 +13,7 @@ import re
 import sys
 from pathlib import Path
 
-KINDS = ("task", "recipe", "cell")
+KINDS = ("task", "recipe", "cell", "experiment")
 BEGIN = "<!-- BEGIN GENERATED: {kind} fields (python -m insertionctl.reference docs/*.md) -->"
 END = "<!-- END GENERATED: {kind} fields -->"
 _BLOCK = re.compile(r"<!-- BEGIN GENERATED: (\w+) fields[^>]*-->\n.*?<!-- END GENERATED: \1 fields -->", re.S)
@@ -34,6 +34,10 @@ def schema_of(kind: str) -> dict:
         from insertionctl.learn.recipe import RecipeDoc
 
         return RecipeDoc.model_json_schema()
+    if kind == "experiment":
+        from insertionctl.experiment import ExperimentDoc
+
+        return ExperimentDoc.model_json_schema()
     raise ValueError(f"unknown kind {kind!r}; one of {', '.join(KINDS)}")
 
 

@@ -55,7 +55,7 @@ def test_the_renderer_follows_the_schema():
     assert [p for p, _ in r.sections] == ["parts[]"]
 
 
-@pytest.mark.parametrize("kind,page", [("recipe", "recipes.md"), ("cell", "cells.md")])
+@pytest.mark.parametrize("kind,page", [("recipe", "recipes.md"), ("cell", "cells.md"), ("experiment", "experiments.md")])
 def test_reference_pages_name_every_field(kind, page):
     text = (ROOT / "docs" / page).read_text(encoding="utf-8")
     missing = sorted(n for n in _fields(reference.schema_of(kind)) if f"`{n}`" not in text)

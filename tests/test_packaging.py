@@ -1,6 +1,6 @@
-"""A plain (non-editable) install carries the shipped tasks, recipes and cells: from any folder,
-`insertionctl tasks` lists them, `run --task NAME` finds the task and the default recipe, and
-`cell list` the cells."""
+"""A plain (non-editable) install carries the shipped tasks, recipes, cells and experiments: from
+any folder, `insertionctl tasks` lists them, `run --task NAME` finds the task and the default
+recipe, `cell list` the cells and `experiment` the experiments."""
 
 from __future__ import annotations
 
@@ -47,3 +47,8 @@ def test_an_installed_copy_lists_and_runs_the_shipped_tasks(installed, tmp_path)
     cells = _cli(installed, tmp_path, "cell", "list")
     assert cells.returncode == 0, cells.stderr[-2000:]
     assert [line.split()[0] for line in cells.stdout.splitlines()] == ["sim", "ur5e_example"]
+    experiments = _cli(installed, tmp_path, "experiment")
+    assert experiments.returncode == 0, experiments.stderr[-2000:]
+    assert [line.split()[0] for line in experiments.stdout.splitlines()] == \
+        sorted(p.stem for p in (ROOT / "experiments").glob("*.yaml"))
+    assert list(tmp_path.iterdir()) == []

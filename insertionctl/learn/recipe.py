@@ -218,6 +218,11 @@ def load_recipe(path: str | Path) -> Recipe:
     if problems:
         raise RecipeError("\n".join(str(p) for p in problems), problems)
     assert doc is not None
+    return recipe_from_doc(doc, str(path))
+
+
+def recipe_from_doc(doc: RecipeDoc, source: str) -> Recipe:
+    """The recipe a validated document describes (`source`: where it was read, for messages)."""
     t = doc.train
     train = TrainSettings(
         t.image_size, t.batch_size, t.steps, t.lr, t.weight_decay, t.warmup_steps, t.seed, t.val_fraction,
@@ -232,4 +237,4 @@ def load_recipe(path: str | Path) -> Recipe:
                   CollectPlan(c.iterations, c.unlabeled, c.workers, c.image_size, c.supersample),
                   EvalPlan(tuple(v.policies), v.trials, v.seed, v.record, v.bounded, v.grasp, v.regrasp, v.insert_only,
                            v.workers),
-                  str(path), t.init)
+                  source, t.init)

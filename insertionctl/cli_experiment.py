@@ -1,0 +1,91 @@
+"""`insertionctl experiment NAME`: expand an experiment into runs, run the stale stages, and
+write its page and figure."""
+
+from __future__ import annotations
+
+import shlex
+from pathlib import Path
+
+import typer
+
+from insertionctl.cli_common import EXECUTOR_HELP, RAY_ADDRESS_HELP, bad, err, fail, out
+
+
+def experiment(
+    name: str = typer.Argument(None, metavar="[NAME]", help="Experiment name (experiments/NAME.yaml) or file; none "
+                                                            "lists the shipped ones."),
+    small: bool = typer.Option(False, "--small", help="The experiment's small version: fewer sweep values, fewer "
+                                                      "trials, a shorter schedule (what CI runs)."),
+    task: str = typer.Option(None, "--task", help="Only these of the experiment's tasks, e.g. ac_2pin (a,b for "
+                                                  "several)."),
+    seeds: str = typer.Option(None, "--seeds", help="Training seeds, e.g. 0,1 (default: the experiment's)."),
+    out_dir: Path = typer.Option(None, "--out", help="Folder of the arms' runs (default runs/experiments/NAME, "
+                                                     "NAME-small with --small)."),
+    report_dir: Path = typer.Option(None, "--report", help="Folder for NAME.md and NAME.png (default: --out)."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Print every arm's plan only."),
+    force: list[str] = typer.Option(None, "--force", help="Re-run this stage (collect, train, eval) and what follows, "
+                                                          "in every arm."),
+    workers: int = typer.Option(None, "--workers", min=1, help="Workers per collect and eval stage (as run)."),
+    executor: str = typer.Option("local", "--executor", help=EXECUTOR_HELP),
+    ray_address: str = typer.Option(None, "--ray-address", help=RAY_ADDRESS_HELP),
+) -> None:
+    """Run an experiment (experiments/*.yaml): every arm as a `run` of its recipe, with the same
+    cache and resume, then one Markdown page and one figure from the arms' results."""
+    from insertionctl import cli
+    from insertionctl.evaluate import experiment_report
+    from insertionctl.experiment import ExperimentError, list_experiments, load_experiment, resolve_experiment
+    from insertionctl.files import BadInput, check_out_folder
+    from insertionctl.pipeline import STAGE_KINDS, plan, run_targets
+    from insertionctl.spec import SpecError
+
+    if name is None:
+        for path in list_experiments():
+            try:
+                exp = load_experiment(path)
+            except ExperimentError as e:
+                fail(e)
+            out.print(f"{exp.name:<20} {len(exp.arms):>3} runs  {cli._first_sentence(exp.description)}")
+        return
+    ex = cli.executor_or_exit(executor, workers, ray_address, local_default=None)
+    bad_force = [f for f in (force or []) if f.split(":")[0] not in STAGE_KINDS]
+    if bad_force:
+        bad(f"--force: unknown stage {bad_force[0]!r} (collect, train, eval or eval:POLICY)")
+    for folder, option in ((out_dir, "--out"), (report_dir, "--report")):
+        if folder is not None:
+            cli._check(check_out_folder, folder)
+    try:
+        exp = load_experiment(resolve_experiment(name), small, out_dir)
+    except ExperimentError as e:
+        fail(e)
+    seed_list = cli._parse_seeds(seeds) or list(exp.seeds)
+    chosen = [t for t in (task or "").split(",") if t]
+    unknown = [t for t in chosen if t not in exp.tasks]
+    if unknown:
+        bad(f"--task: {unknown[0]!r} is not a task of experiment {exp.name} ({', '.join(exp.tasks)})")
+    specs = {}
+    runs, plans = [], []
+    try:
+        for arm in exp.arms:
+            if chosen and arm.base_task not in chosen:
+                continue
+            spec = specs.get(arm.task) or specs.setdefault(arm.task, cli._load_or_exit(arm.task))
+            for target in run_targets([spec], arm.recipe, arm.folder, seed_list):
+                stages = plan(target.spec, target.recipe, target.folder, set(force or []))
+                plans.append((target, stages))
+                runs.append((arm, target, [s.name.split(":", 1)[1] for s in stages if s.kind == "eval"]))
+    except (BadInput, SpecError) as e:
+        bad(str(e))
+    cli.run_plans(plans, dry_run, ex, None)
+    if dry_run:
+        return
+    folder = report_dir or (exp.arms[0].folder.parent if exp.arms else Path("."))
+    command = ["insertionctl", "experiment", name] + (["--small"] if small else []) + \
+              (["--task", task] if task else []) + (["--seeds", seeds] if seeds else []) + (["--out", str(out_dir)] if out_dir else []) + \
+              (["--report", str(report_dir)] if report_dir else [])
+    try:
+        rows = experiment_report.collect_rows(runs)
+    except BadInput as e:
+        bad(str(e))
+    written = experiment_report.write(exp, rows, folder, shlex.join(command))
+    out.print(experiment_report.table(rows, exp.sweep_label).rstrip())
+    err.print("wrote " + ", ".join(map(str, written)))

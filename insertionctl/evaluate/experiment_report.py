@@ -1,0 +1,180 @@
+"""An experiment's page and figure: one row per arm, task, training seed and policy, read from
+the arms' run folders (eval summaries, the network's held-out errors, stage times)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from insertionctl.evaluate.benchmark import AXIS_UNITS, read_validation, task_validation
+from insertionctl.evaluate.report import _float, num, success_error_bars
+from insertionctl.files import BadInput, write_atomic, write_figure
+from insertionctl.layout import RunLayout
+
+HELD_OUT_AXES = ("x", "y", "rz")  # the axes the localization error spans
+
+
+@dataclass(frozen=True)
+class Row:
+    task: str
+    arm: str
+    value: object  # the sweep value, None without a sweep
+    seed: int
+    policy: str
+    summary: dict
+    validation: dict | None
+    seconds: float  # the stages' own times, summed (collect, train and this run's evaluations)
+    samples: int | None = None  # samples the network trained on (labeled and not), None: not read
+
+
+def _stages(folder: Path, pattern: str) -> list[dict]:
+    found = []
+    for f in folder.glob(pattern):
+        try:
+            d = json.loads(f.read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(d, dict):
+            found.append(d)
+    return found
+
+
+def _stage_seconds(folder: Path) -> float:
+    stages = [d for p in ("collect/stage.json", "collect/*/stage.json", "train/stage.json", "eval/*/stage.json")
+              for d in _stages(folder, p)]
+    return sum(float(d.get("seconds", 0.0)) for d in stages if isinstance(d.get("seconds"), (int, float)))
+
+
+def _samples(folder: Path) -> int | None:
+    counts = [d.get("samples") for p in ("collect/stage.json", "collect/*/stage.json") for d in _stages(folder, p)]
+    return sum(counts) if counts and all(isinstance(c, int) for c in counts) else None
+
+
+def collect_rows(runs) -> list[Row]:
+    """[(Arm, RunTarget, policies)] -> their rows. `BadInput` (one line, naming the file) for
+    an evaluation that has not been made or cannot be read."""
+    rows = []
+    for arm, target, policies in runs:
+        v = read_validation(target.folder)
+        seconds, samples = _stage_seconds(target.folder), _samples(target.folder)
+        for policy in policies:
+            f = RunLayout(target.folder).eval(policy) / "summary.json"
+            try:
+                summary = json.loads(f.read_text())
+            except (OSError, ValueError) as e:
+                raise BadInput(f"{f}: no evaluation summary ({type(e).__name__})") from None
+            rows.append(Row(target.spec.name, arm.arm, arm.value, target.recipe.train.seed, policy, summary,
+                            None if v is None else task_validation(v, target.spec.name), seconds, samples))
+    return rows
+
+
+def _held_out(v: dict | None) -> str:
+    if v is None:
+        return "-"
+    d = v.get("delta") or {}
+    return " / ".join(num(d.get(a)) for a in HELD_OUT_AXES)
+
+
+def _minutes(seconds: float) -> str:
+    return f"{seconds / 60:.1f}"
+
+
+def table(rows: list[Row], sweep_label: str) -> str:
+    units = " / ".join(f"{a} ({AXIS_UNITS[a]})" for a in HELD_OUT_AXES)
+    head = ["task", "arm", sweep_label, "samples", "seed", "policy", "success", "95% CI", "mean time (s)",
+            "peak force mean (N)", f"held-out error, {units}", "stage time (min)"]
+    keep = [i for i, h in enumerate(head) if h and not (h == "arm" and not any(r.arm for r in rows))]
+    lines = ["| " + " | ".join(head[i] for i in keep) + " |", "|" + "---|" * len(keep)]
+    for r in rows:
+        s = r.summary
+        lo, hi = s["success_ci95"]
+        cells = [r.task, r.arm, "" if r.value is None else str(r.value), "-" if r.samples is None else str(r.samples),
+                 str(r.seed), r.policy,
+                 f"{s['successes']}/{s['trials']}", f"{100 * _float(lo):.0f}-{100 * _float(hi):.0f}%",
+                 num(s.get("time_mean_s")), num(s.get("peak_force_mean_n"), ".1f"), _held_out(r.validation),
+                 _minutes(r.seconds)]
+        lines.append("| " + " | ".join(cells[i] for i in keep) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _wall(rows: list[Row]) -> float:
+    """Every arm's stage time once (a folder's rows share it)."""
+    per_folder = {(r.task, r.arm, repr(r.value), r.seed): r.seconds for r in rows}
+    return sum(per_folder.values())
+
+
+def markdown(exp, rows: list[Row], command: str) -> str:
+    parts = [f"# Experiment: {exp.name}{' (small version)' if exp.small else ''}\n", "```\n" + command + "\n```\n"]
+    if exp.description:
+        parts.append(" ".join(exp.description.split()) + "\n")
+    if exp.paper:
+        parts.append("**The paper:** " + " ".join(exp.paper.split()) + "\n")
+    parts.append(table(rows, exp.sweep_label))
+    parts.append(f"Stage time, summed over every arm: {_minutes(_wall(rows))} min (the stages' own times; a stage "
+                 "reused from an earlier run counts its first run). Held-out error: the Delta head's median absolute "
+                 "error on the network's validation iterations. Samples: what the collection recorded, the network's validation "
+                 "iterations included.\n")
+    return "\n".join(parts)
+
+
+def _numeric(values) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def plot(exp, rows: list[Row], out: Path) -> Path:
+    """Success (with its 95% interval) and mean time against the swept value, a line per task,
+    arm, policy and seed; bars per arm without a numeric sweep."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series: dict[tuple, list[Row]] = {}
+    for r in rows:
+        series.setdefault((r.task, r.arm, r.policy, r.seed), []).append(r)
+    values = [r.value for r in rows]
+    numeric = exp.sweep_field is not None and _numeric(values)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    categories = list(dict.fromkeys((r.arm, repr(r.value)) for r in rows))
+    width = 0.8 / max(1, len(series))
+    for j, (key, rs) in enumerate(series.items()):
+        label = " ".join(str(k) for k in (key[0], key[1], key[2], f"seed {key[3]}") if k != "")
+        rate = [100 * r.summary["success_rate"] for r in rs]
+        bars = np.array([success_error_bars(r.summary) for r in rs]).T
+        times = [_float(r.summary.get("time_mean_s")) for r in rs]
+        if numeric:
+            x = [float(r.value) for r in rs]
+            a1.errorbar(x, rate, yerr=bars, marker="o", capsize=3, label=label)
+            a2.plot(x, times, marker="o", label=label)
+        else:
+            x = np.array([categories.index((r.arm, repr(r.value))) for r in rs]) + j * width
+            a1.bar(x, rate, width, yerr=bars, capsize=3, label=label)
+            a2.bar(x, times, width, label=label)
+    if numeric:
+        if max(values) >= 8 * max(min(values), 1e-12):
+            a2.set_xscale("log")
+            ticks = sorted(set(values))
+            a2.set_xticks(ticks, [str(v) for v in ticks])
+        a2.set_xlabel(exp.sweep_label)
+    else:
+        names = [" ".join(p for p in (arm, "" if v == "None" else v) if p) for arm, v in categories]
+        a2.set_xticks(np.arange(len(categories)) + width * (len(series) - 1) / 2, names)
+    a1.set_ylabel("success (%)")
+    a1.set_ylim(0, 105)
+    a1.legend(fontsize=8, loc="lower right")
+    a2.set_ylabel("mean time of successes (s)")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    trials = sorted({r.summary["trials"] for r in rows})
+    a1.set_title(f"{exp.name}: trials per point {', '.join(map(str, trials))}", fontsize=9)
+    fig.tight_layout()
+    return write_figure(out, fig)
+
+
+def write(exp, rows: list[Row], folder: Path, command: str) -> list[Path]:
+    page = folder / f"{exp.name}.md"
+    write_atomic(page, markdown(exp, rows, command).encode())
+    return [page, plot(exp, rows, folder / f"{exp.name}.png")]

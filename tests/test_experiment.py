@@ -1,0 +1,125 @@
+"""`insertionctl experiment`: an experiment file expands into runs of recipes, bad edits are
+refused at their line, and the small version runs end to end, caches and writes its page."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from insertionctl.cli import app
+from insertionctl.experiment import ExperimentError, list_experiments, load_experiment, resolve_experiment
+from insertionctl.learn.recipe import load_recipe, resolve_recipe
+from tests.conftest import line_of
+
+runner = CliRunner()
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "exp.yaml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("path", list_experiments(), ids=lambda p: p.stem)
+def test_every_shipped_experiment_loads_in_both_versions(path):
+    for small in (False, True):
+        exp = load_experiment(path, small)
+        assert exp.arms and exp.name == path.stem
+        assert len({(a.folder, a.base_task) for a in exp.arms}) == len(exp.arms)  # each its own run folder
+
+
+def test_the_sample_efficiency_sweep_edits_the_default_recipe_and_nothing_else():
+    base = load_recipe(resolve_recipe("default"))
+    exp = load_experiment(resolve_experiment("sample_efficiency"))
+    ac = [a for a in exp.arms if a.task == "ac_2pin"]
+    assert [a.value for a in ac] == [10, 15, 20, 25, 30, 50, 100, 200]
+    assert [a.recipe.collect.iterations for a in ac] == [10, 15, 20, 25, 30, 50, 100, 200]
+    for a in ac:
+        assert a.folder == Path("runs/experiments/sample_efficiency") / f"iterations-{a.value}"
+        assert a.recipe.train == base.train  # the default network and schedule, so the arms compare the data alone
+        assert a.recipe.collect.unlabeled == 0
+        assert (a.recipe.eval.policies, a.recipe.eval.trials) == (("delta",), 50)
+    small = load_experiment(resolve_experiment("sample_efficiency"), small=True)
+    assert [(a.task, a.value) for a in small.arms] == [("ac_2pin", 10), ("ac_2pin", 20), ("usb", 10), ("usb", 20)]
+    assert all(a.recipe.eval.trials == 5 and a.recipe.train.steps < base.train.steps for a in small.arms)
+    assert small.arms[0].folder == Path("runs/experiments/sample_efficiency-small/iterations-10")
+
+
+def test_named_arms_cross_the_sweep_and_may_run_their_own_task_file(tmp_path):
+    exp = load_experiment(_write(tmp_path, """\
+name: e
+tasks: [square_peg, usb]
+edits: {eval: {policies: [delta]}}
+arms:
+  - {label: plain}
+  - {label: lit, task: "bench/tasks/lighting_data/{task}.yaml", edits: {train: {steps: 7}}}
+sweep: {field: train.lr, values: [0.001, 0.01]}
+"""))
+    assert [(a.label, a.task) for a in exp.arms[:4]] == [
+        ("plain_lr-0.001", "square_peg"), ("plain_lr-0.01", "square_peg"),
+        ("lit_lr-0.001", "bench/tasks/lighting_data/square_peg.yaml"), ("lit_lr-0.01", "bench/tasks/lighting_data/square_peg.yaml")]
+    assert [a.recipe.train.lr for a in exp.arms[:4]] == [0.001, 0.01, 0.001, 0.01]
+    assert [a.recipe.train.steps for a in exp.arms[:4]] == [600, 600, 7, 7]
+    assert {a.base_task for a in exp.arms[4:]} == {"usb"}
+
+
+@pytest.mark.parametrize("snippet, needle, field, reason", [
+    ("sweep: {field: collect.iteratons, values: [10, 20]}", "iteratons", "sweep.field", "collect.iteratons"),
+    ("sweep: {field: collect.iterations, values: [10, 0]}", "iterations", "sweep.values[1]",
+     "recipe collect.iterations"),
+    ("arms:\n  - {label: a}\n  - {label: b, edits: {train: {steps: '600'}}}", "label: b", "arms[1].edits.train.steps",
+     "recipe train.steps"),
+    ("edits: {eval: {regrasp: true}}", "regrasp", "edits.eval.regrasp", "regrasp needs grasp: carry"),
+    ("arms:\n  - {label: a}\n  - {label: a}", "arms:", "arms", "label 'a' is given twice"),
+    ("sweep:\n  field: train.lr\n  values: [0.1, 0.1]", "values", "sweep.values", "repeats a value"),
+    ("small: {values: [1]}", "small", "small.values", "needs a sweep"),
+])
+def test_a_bad_edit_is_one_line_at_the_line_that_made_it(tmp_path, snippet, needle, field, reason):
+    text = f"name: e\ntasks: [square_peg]\n{snippet}\n"
+    path = _write(tmp_path, text)
+    with pytest.raises(ExperimentError) as e:
+        load_experiment(path)
+    lines = str(e.value).splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"{path}:{line_of(text, needle)}: {field}: ") and reason in lines[0], lines[0]
+    result = runner.invoke(app, ["experiment", str(path), "--dry-run"])
+    assert result.exit_code == 2 and reason in result.output
+
+
+def test_the_cli_refuses_a_task_the_experiment_does_not_have(tmp_path):
+    result = runner.invoke(app, ["experiment", "sample_efficiency", "--task", "hdmi", "--dry-run"])
+    assert result.exit_code == 2
+    assert "--task: 'hdmi' is not a task of experiment sample_efficiency (ac_2pin, usb)" in result.output
+
+
+def test_the_small_version_runs_every_arm_caches_and_writes_its_page(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    args = ["experiment", "sample_efficiency", "--small", "--task", "ac_2pin", "--out", "runs/se", "--report", "rep"]
+    first = runner.invoke(app, args)
+    assert first.exit_code == 0, first.output
+    page = (tmp_path / "rep" / "sample_efficiency.md").read_text()
+    assert page.startswith("# Experiment: sample_efficiency (small version)\n")
+    assert "insertionctl experiment sample_efficiency --small --task ac_2pin --out runs/se --report rep" in page
+    rows = [line for line in page.splitlines() if line.startswith("| ac_2pin |")]
+    assert [r.split(" | ")[1] for r in rows] == ["10", "20"]
+    for r in rows:
+        k, n = map(int, re.search(r"\| (\d+)/(\d+) \|", r).groups())
+        assert n == 5 and 0 <= k <= 5
+    assert (tmp_path / "rep" / "sample_efficiency.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for value in (10, 20):  # each arm is its own run of its own recipe
+        seed0 = tmp_path / f"runs/se/iterations-{value}/ac_2pin/seed0"
+        collected = json.loads((seed0 / "collect" / "stage.json").read_text())
+        assert collected["settings"]["iterations"] == value
+        validation = json.loads((seed0 / "train" / "validation.json").read_text())
+        row = rows[[10, 20].index(value)]
+        assert row.startswith(f"| ac_2pin | {value} | {collected['samples']} | 0 | delta |")
+        assert f"| {validation['delta']['x']:.2f} / {validation['delta']['y']:.2f} / " in row
+    before = page
+    second = runner.invoke(app, args)
+    assert second.exit_code == 0, second.output
+    assert second.output.count("collect reused") == 2 and " ran " not in second.output
+    assert (tmp_path / "rep" / "sample_efficiency.md").read_text() == before
