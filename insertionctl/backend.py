@@ -72,11 +72,12 @@ def open_cell(spec: TaskSpec, config: CellConfig | None = None, cameras: bool = 
         from insertionctl.files import BadInput
         from insertionctl.robot.ur_rtde import URCell
 
-        varied = [f"{s}.{v}" for s in ("collection", "evaluation") for v in ("lighting", "obstacles")
-                  if getattr(getattr(spec, s), v) is not None]
+        varied = [f"{s}.{v}" for s in ("collection", "evaluation") for v in ("lighting", "obstacles", "grasp_yaws", "grasp_yaw",
+                                                                                        "board_motion")
+                  if getattr(getattr(spec, s), v, None) is not None]
         if varied:
-            raise BadInput(f"{spec.source or spec.name}: {', '.join(varied)}: a real cell's light and board cannot be "
-                           "set by insertionctl; remove it to run there")
+            raise BadInput(f"{spec.source or spec.name}: {', '.join(varied)}: a real cell's light, board and grasp cannot "
+                           "be set by insertionctl; remove it to run there")
 
         return URCell(spec, config.ur, config.cameras if cameras else None, config.motion)
     from insertionctl.sim.cell import SimCell

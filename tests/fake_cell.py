@@ -43,6 +43,8 @@ class FakeCell:
         self.calls: list[str] = []  # what the pipeline asked of the cell, in order
         self.lights: list = []  # (cell time, light) of every set_lighting, in order
         self.obstacles: list = []  # the boxes of every set_obstacles, in order
+        self.board_moves: list = []  # (cell time, offset) of every move_board, in order
+        self._home = self._inserted
         self.closed = False
 
     # ------------------------------------------------------------ Robot
@@ -142,6 +144,10 @@ class FakeCell:
 
     def set_obstacles(self, obstacles) -> None:
         self.obstacles.append(tuple(obstacles or ()))
+
+    def move_board(self, offset) -> None:
+        self.board_moves.append((self._time, offset))
+        self._inserted = (offset or Pose.identity()) @ self._home
 
     def render(self) -> tuple[np.ndarray, np.ndarray]:
         # a blob that moves with the plug's offset from the hole: enough to tell two poses apart

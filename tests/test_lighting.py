@@ -164,7 +164,7 @@ def test_a_real_cell_refuses_a_task_that_varies_the_light_before_connecting():
 
     spec = _with(load_task(resolve_task("square_peg")), evaluation=LIT)
     # the address is never dialled: the refusal comes first (no driver is installed here either)
-    with pytest.raises(BadInput, match="evaluation.lighting: a real cell.s light and board cannot be set"):
+    with pytest.raises(BadInput, match="evaluation.lighting: a real cell.s light, board and grasp cannot be set"):
         open_cell(spec, RealConfig(URConfig(host="192.0.2.1"), CameraConfig()))
 
 

@@ -13,7 +13,9 @@ With `collection.regrasp` each labeled iteration also draws its own grasp from
 labels are taken against L_final for that grasp (`Registration.final_pose_for`). With one grasp
 for every sample, the fingers say as much about the correction as the plug does, and a
 network reading them is wrong by exactly the grasp error at test time. One grasp stays the
-default (docs/decisions/0010-one-grasp-per-collection.md).
+default (docs/decisions/0010-one-grasp-per-collection.md). `collection.grasp_yaws` turns
+the grasp of iteration i by the (i mod n)-th yaw, and centres its draws on L_final for that
+grasp (the paper's grasp-angle data).
 
 One deviation, so that each iteration depends on its seed only (resumable, and identical for
 any number of workers): the robot does not arrive from the previous iteration's T_low but is
@@ -29,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from insertionctl.pose import Pose, rotation_from_rotvec
-from insertionctl.spec.grip import Grip, sample_grip
+from insertionctl.spec.grip import Grip, final_pose_for, nominal_grip, sample_grip
 from insertionctl.spec.lighting import Light, lights_for
 from insertionctl.spec.obstacles import Obstacle, obstacles_for
 from insertionctl.spec.task import TaskSpec
@@ -82,8 +84,21 @@ def free_height(spec: TaskSpec) -> float:
     return spec.socket.insertion_depth + START_CLEARANCE
 
 
+def grasp_yaw_of(spec: TaskSpec, index: int) -> float:
+    """The extra grasp yaw of labeled iteration `index` (`collection.grasp_yaws`), 0 without."""
+    yaws = spec.collection.grasp_yaws
+    return yaws[index % len(yaws)] if yaws else 0.0
+
+
+def _turned(grip: Grip, yaw: float) -> Grip:
+    return Grip(grip.offset, (grip.angle[0], grip.angle[1], grip.angle[2] + yaw))
+
+
 def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> IterationPlan:
     rng = iteration_rng(seed, LABELED, index)
+    yaw = grasp_yaw_of(spec, index)
+    if yaw:  # the targets spread about L_final for this grasp, so the plug explores the hole as at yaw 0
+        final = final_pose_for(spec, final, _turned(nominal_grip(spec), yaw))
     z0 = final.position[2]
     # draw order fixed: p_X^0, p_X^1, p_Theta^0, p_Theta^1, z1, then the start pose
     x_high, x_low = _xy(spec, final, rng), _xy(spec, final, rng)
@@ -91,6 +106,8 @@ def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iteratio
     z1 = rng.uniform(z0, z0 + spec.collection.z_max)
     start = Pose(np.r_[_xy(spec, final, rng), z0 + free_height(spec)], _orientation(spec, final, rng))
     grip = sample_grip(spec, rng) if spec.collection.regrasp else None
+    if yaw:
+        grip = _turned(grip or nominal_grip(spec), yaw)
     high = Pose(np.r_[x_high, z1], r_high)
     low = Pose(np.r_[x_low, z0], r_low)
     return IterationPlan(LABELED, index, start, (high, low), ("high", "low"), (0, 0), grip,

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from insertionctl.evaluate.trials import (clear_trial_variations, drive, force_stats, grip_of, inserted_far_enough,
-                                          place_trial_obstacles, start_trial, trial_lights, trial_rng, _grip_tuple)
+                                          place_trial_obstacles, start_trial, TrialScene, trial_rng, _grip_tuple)
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Cell, Observation
@@ -242,12 +242,12 @@ class SequenceRunner:
         try:
             place_trial_obstacles(cell, seed, trial)
             start, offset, yaw = start_trial(cell, rng, grip)
-            lights = trial_lights(cell, seed, trial)
+            scene = TrialScene(cell, seed, trial)
             policy.start(cell, start)
             start_time = cell.time
             step_forces: list[float] = []
             finished, _ = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), step_forces, recorder,
-                                lights)
+                                scene)
             forces += step_forces
             ok = cell.insertion_error() < ev.success_tolerance
             sim0 = self.similarities[0](cell.observe())
@@ -262,7 +262,7 @@ class SequenceRunner:
                                   ex.similarity_threshold, ex.turn_overshoot)
                 turn.start(cell, cell.pose())
                 t0, step_forces = cell.time, []
-                drive(cell, turn, ev.timeout, turn.done, step_forces, recorder, lights)
+                drive(cell, turn, ev.timeout, turn.done, step_forces, recorder, scene)
                 stop_turning(cell)
                 forces += step_forces
                 ok = abs(cell.lock_angle() - target) <= step.tolerance

@@ -217,7 +217,7 @@ def _check_cameras(cell, model) -> None:
 
 
 # what the trials already in a run folder must share with the ones a resume would add
-VARIATIONS = ("lighting", "obstacles")
+VARIATIONS = ("lighting", "obstacles", "grasp_yaw", "grasp_yaws", "board_motion")
 
 
 def scene_conditions(spec: TaskSpec) -> dict:
@@ -226,7 +226,7 @@ def scene_conditions(spec: TaskSpec) -> dict:
     summary without variations is what it was."""
     out = {}
     for key, section in (("conditions", spec.evaluation), ("data_conditions", spec.collection)):
-        on = [v for v in VARIATIONS if getattr(section, v) is not None]
+        on = [v for v in VARIATIONS if getattr(section, v, None) is not None]
         if on:
             out[key] = on
     return out

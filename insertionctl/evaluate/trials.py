@@ -27,6 +27,7 @@ from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Cell
 from insertionctl.spec.grip import Grip, sample_grip
+from insertionctl.spec.board_motion import BoardMover, board_move_for
 from insertionctl.spec.lighting import LightSwitch, lights_for
 from insertionctl.spec.obstacles import obstacles_for
 
@@ -56,9 +57,13 @@ class Trial:
     error: str = ""
     yaw_error_deg: float = float("nan")  # plug about the hole axis at the end, from inserted
     start_grip: tuple[float, ...] = ()  # the grip the trial started with, as `grip`
+    board_move: tuple[float, ...] = ()  # evaluation.board_motion's move: shift x, y (mm), turn (deg), start (s)
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        if not self.board_move:  # a still board's row stays as rows were before the option
+            d.pop("board_move")
+        return d
 
 
 def trial_rng(seed: int, trial: int) -> np.random.Generator:
@@ -125,18 +130,18 @@ def run_trial(cell: Cell, policy, trial: int, seed: int, grip: Grip, recorder=No
     try:
         place_trial_obstacles(cell, seed, trial)
         start, offset, yaw = start_trial(cell, rng, grip)
-        lights = trial_lights(cell, seed, trial)
+        scene = TrialScene(cell, seed, trial)
         policy.start(cell, start)
         start_time = cell.time
         finished, steps = drive(cell, policy, ev.timeout, lambda obs: inserted_far_enough(cell, obs), forces, recorder,
-                                lights)
+                                scene)
         err = cell.insertion_error()
         peak, mean_contact, contact_s = force_stats(cell, forces)
         return Trial(trial, policy.name, bool(err < ev.success_tolerance), cell.time - start_time, steps, peak,
                      mean_contact, contact_s, err * 1e3, cell.lateral_error() * 1e3,
                      tuple(float(v) * 1e3 for v in offset), math.degrees(yaw),
                      cell.grip_drift() * 1e3, finished, _grip_tuple(grip_of(cell)),
-                     yaw_error_deg=math.degrees(cell.yaw_error()), start_grip=_grip_tuple(grip))
+                     yaw_error_deg=math.degrees(cell.yaw_error()), start_grip=_grip_tuple(grip), board_move=scene.record())
     except RobotError as exc:  # a simulation blow-up, a real cell's stop, or leaving the region
         return Trial(trial, policy.name, False, cell.time - start_time, steps, float(max(forces, default=0.0)), 0.0, 0.0,
                      float("nan"), float("nan"), tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),
@@ -159,13 +164,30 @@ def clear_trial_variations(cell: Cell) -> None:
         cell.set_lighting(None)
     if ev.obstacles is not None:
         cell.set_obstacles(())
+    if ev.board_motion is not None:
+        cell.move_board(None)
 
 
-def trial_lights(cell: Cell, seed: int, trial: int) -> LightSwitch | None:
-    """Light the trial as the task's `evaluation.lighting` draws it (None: nominal light)."""
-    ev = cell.spec.evaluation
-    schedule = lights_for(ev.lighting, seed, TRIAL_VARIATION, trial, ev.timeout)
-    return LightSwitch(cell, schedule) if schedule else None
+class TrialScene:
+    """What changes in the scene while a trial runs: its light switches and its board's move;
+    `update` once per control tick."""
+
+    def __init__(self, cell: Cell, seed: int, trial: int):
+        ev = cell.spec.evaluation
+        schedule = lights_for(ev.lighting, seed, TRIAL_VARIATION, trial, ev.timeout)
+        self.lights = LightSwitch(cell, schedule) if schedule else None
+        self.move = board_move_for(ev.board_motion, seed, TRIAL_VARIATION, trial)
+        self.board = None if self.move is None else BoardMover(cell, self.move)
+
+    def update(self) -> None:
+        if self.lights is not None:
+            self.lights.update()
+        if self.board is not None:
+            self.board.update()
+
+    def record(self) -> tuple[float, ...]:
+        """The board's move for the trial's row: shift x, y (mm), turn (deg), start (s); () without."""
+        return () if self.move is None else self.move.as_row()
 
 
 def inserted_far_enough(cell: Cell, obs) -> bool:
@@ -174,10 +196,10 @@ def inserted_far_enough(cell: Cell, obs) -> bool:
 
 
 def drive(cell: Cell, policy, timeout: float, done, forces: list[float], recorder=None,
-          lights: LightSwitch | None = None) -> tuple[bool, int]:
+          scene: TrialScene | None = None) -> tuple[bool, int]:
     """Run `policy` one step per `step_period` until `done(obs)` or `timeout` seconds; the wrist
-    force is sampled into `forces` at the control rate, and `lights` switch as their times
-    come. Returns (done, steps taken)."""
+    force is sampled into `forces` at the control rate, and `scene` (lights, a moving board)
+    changes as its times come. Returns (done, steps taken)."""
     tick = cell.control_period
     n = max(1, int(round(cell.spec.execution.step_period / tick)))
     start, steps = cell.time, 0
@@ -189,8 +211,8 @@ def drive(cell: Cell, policy, timeout: float, done, forces: list[float], recorde
         for _ in range(n):
             cell.advance(tick)
             forces.append(float(np.linalg.norm(cell.wrench().force)))
-        if lights is not None:
-            lights.update()
+            if scene is not None:
+                scene.update()
         steps += 1
         if recorder is not None:
             recorder.capture()
@@ -249,7 +271,12 @@ def append_trial(path: Path, row: dict) -> None:
 
 def trial_grip(cell: Cell, seed: int, trial: int) -> Grip:
     """Trial `trial`'s own grasp draw (`fresh`); trial 0's is also `carry`'s first grasp."""
-    return sample_grip(cell.spec, trial_rng(seed, 1_000_000 + trial))
+    grip = sample_grip(cell.spec, trial_rng(seed, 1_000_000 + trial))
+    extra = cell.spec.evaluation.grasp_yaw
+    if extra:  # its own stream, so the grasp noise and everything else of the trial stay as without it
+        yaw = trial_rng(seed, 2_000_000 + trial).uniform(-extra, extra)
+        grip = Grip(grip.offset, (grip.angle[0], grip.angle[1], grip.angle[2] + yaw))
+    return grip
 
 
 def run_trials(cell: Cell, policy, trials: int, seed: int, out: Path | None, regrasp_on_failure: bool = False,

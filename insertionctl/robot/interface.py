@@ -160,6 +160,11 @@ class Cell(Robot, GroundTruth, Registration, Protocol):
         """Put these distractor boxes (`spec.obstacles.Obstacle`) on the board, replacing any
         before; empty: none. A cell that cannot place them raises RobotError for any."""
 
+    def move_board(self, offset: Pose | None) -> None:
+        """Displace the board with its socket by `offset` (a world-frame `Pose`) from its
+        nominal place; None: back there. A cell whose board cannot be moved raises RobotError
+        for anything but None."""
+
     def set_lighting(self, light) -> None:
         """Light the scene with `light` (a `spec.lighting.Light`) from now on; None: the
         nominal light. A cell whose light cannot be set raises RobotError for anything else."""

@@ -327,6 +327,10 @@ class URCell:
         if obstacles:  # a person places real ones; refused before a run starts
             raise RobotError("a real cell cannot place obstacles; remove the task's obstacles")
 
+    def move_board(self, offset) -> None:
+        if offset is not None:  # the board is bolted down; refused before a run starts
+            raise RobotError("a real cell cannot move its board; remove the task's board_motion")
+
     def set_lighting(self, light) -> None:
         if light is not None:  # the room's light is what it is; refused before a run starts
             raise RobotError("a real cell cannot change its lighting; remove the task's lighting")

@@ -77,6 +77,8 @@ class SimCell:
             self.render_bodies = build_scene(self.renderer.client, spec, self.inserted_plug, physics=False)
             self._render_fingers = self._build_render_fingers()
         self._obstacle_bodies: list[tuple[int, int]] = []
+        self._inserted_home = self.inserted_plug
+        self._board_home: list | None = None  # (client, body, pose) of the board's bodies before any move
         self._steps = 0
         self._q = HOME_Q.copy()
         self._dq = np.zeros(6)
@@ -238,6 +240,22 @@ class SimCell:
         return self.grasp.drift(self.pose(), self.plug_pose())
 
     # ---------------------------------------------------------------- scene variations
+    def move_board(self, offset: Pose | None) -> None:
+        """Displace the board and its socket by `offset` (world frame) from where the task puts
+        them; None: back there. In the physics and the camera client; the judge follows the
+        socket, L_final (the robot's registration) does not."""
+        from insertionctl.sim.bodies import body_pose
+
+        if self._board_home is None:
+            clients = [(self.client, self.bodies.board)] + \
+                ([(self.renderer.client, self.render_bodies.board)] if self.renderer is not None else [])
+            self._board_home = [(c, b, body_pose(c, b)) for c, bodies in clients for b in bodies]
+        m = offset or Pose.identity()
+        for client, body, home in self._board_home:
+            set_body_pose(client, body, m @ home)
+        self.inserted_plug = m @ self._inserted_home
+        self.judge.inserted_plug = self.inserted_plug
+
     def set_obstacles(self, obstacles) -> None:
         """Replace the distractor boxes on the board by `obstacles` (spec.obstacles.Obstacle;
         empty: none), in the physics and the camera client."""

@@ -27,7 +27,7 @@ def spec_dict(spec: TaskSpec) -> dict:
     if d["socket"].get("chamfer") == 0.0:  # added later: a spec without a bevel keeps its hash
         d["socket"].pop("chamfer")
     for section in ("collection", "evaluation"):  # added later: left out while off, keeping the hash
-        for name in ("lighting", "obstacles"):
+        for name in ("lighting", "obstacles", "grasp_yaws", "grasp_yaw", "board_motion"):
             if d[section].get(name, 0) is None:
                 d[section].pop(name)
     for section, key in (("socket", "holes"), ("plug", "pins")):

@@ -326,8 +326,14 @@ def _obstacles(doc) -> task.Obstacles | None:
                           tuple(_rgba(c) for c in doc.colors))
 
 
+def _board_motion(doc) -> task.BoardMotion | None:
+    if doc is None:
+        return None
+    return task.BoardMotion(mm(doc.shift_mm), deg(doc.turn_deg), tuple(doc.start_s), doc.duration_s)
+
+
 # the [low, high] pairs of each scene variation
-_RANGES = {"lighting": ("intensity", "ambient"), "obstacles": ("count", "size_mm", "height_mm")}
+_RANGES = {"lighting": ("intensity", "ambient"), "obstacles": ("count", "size_mm", "height_mm"), "board_motion": ("start_s",)}
 
 
 def _check_variations(section: str):
@@ -335,7 +341,7 @@ def _check_variations(section: str):
     their keep-out."""
     def check(doc) -> Iterator[Finding]:
         for variation, names in _RANGES.items():
-            block = getattr(doc, variation)
+            block = getattr(doc, variation, None)
             for name in names if block is not None else ():
                 lo, hi = getattr(block, name)
                 if lo > hi:
@@ -357,6 +363,11 @@ def _check_obstacles_clear_of_the_start(evaluation, plug) -> Iterator[Finding]:
         yield ("evaluation", "obstacles", "keep_out_mm"), (
             f"must be >= {_num(round(need, 3))}, the plug body's half diagonal plus the start's reach b_xy "
             f"(got {_num(o.keep_out_mm)})")
+
+
+def _check_board_still_with_a_lock(evaluation, socket) -> Iterator[Finding]:
+    if evaluation.board_motion is not None and socket.lock is not None:  # the lock's joint is anchored to the world
+        yield ("evaluation", "board_motion"), "cannot move a board with a lock (socket.lock); remove one of them"
 
 
 def _check_chamfer(socket) -> Iterator[Finding]:
@@ -556,6 +567,7 @@ _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("collection",), _check_variations("collection")),
     (("evaluation",), _check_variations("evaluation")),
     (("evaluation", "plug"), _check_obstacles_clear_of_the_start),
+    (("evaluation", "socket"), _check_board_still_with_a_lock),
 ]
 
 
@@ -663,11 +675,13 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
         final_pose=final,
         steps=steps,
         collection=task.Collection(mm(c.r0_mm), deg(c.theta0_deg), mm(c.z_max_mm), c.iterations, c.t_max_s, c.points_per_move, c.unlabeled,
-                                   deg(c.tilt0_deg), c.regrasp, _lighting(c.lighting), _obstacles(c.obstacles)),
+                                   deg(c.tilt0_deg), c.regrasp, _lighting(c.lighting), _obstacles(c.obstacles),
+                                   None if c.grasp_yaws_deg is None else tuple(deg(a) for a in c.grasp_yaws_deg)),
         execution=task.Execution(e.policy, mm(e.transition_radius_mm), e.lowering_rate, mm(e.z_final_mm), e.step_period_s,
                                  deg(e.turn_rate_deg_s), e.similarity, e.similarity_threshold, deg(e.turn_overshoot_deg),
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm)),
         evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s,
-                                   v.grasp, _lighting(v.lighting), _obstacles(v.obstacles)),
+                                   v.grasp, _lighting(v.lighting), _obstacles(v.obstacles),
+                                   None if v.grasp_yaw_deg is None else deg(v.grasp_yaw_deg), _board_motion(v.board_motion)),
         source=source,
     )

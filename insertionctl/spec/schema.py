@@ -94,6 +94,7 @@ DEFAULT_CHAMFER_MM = 0.5  # see docs/decisions/0005-entry-chamfers.md
 Angle = Annotated[float, Field(ge=-MAX_ANGLE_DEG, le=MAX_ANGLE_DEG)]
 PositiveAngle = Annotated[float, Field(gt=0, le=MAX_ANGLE_DEG)]
 NonNegativeAngle = Annotated[float, Field(ge=0, le=MAX_ANGLE_DEG)]
+GraspYaw = Annotated[float, Field(ge=-90, le=90)]  # further round, the fingers hold another face of the plug
 Mass = Annotated[float, Field(ge=MASS_KG[0], le=MASS_KG[1])]
 Friction = Annotated[float, Field(ge=0, le=MAX_FRICTION)]
 Force = Annotated[float, Field(gt=0, le=MAX_FORCE_N)]
@@ -330,6 +331,21 @@ LengthRange = Annotated[list[PositiveLength], Field(min_length=2, max_length=2)]
 CountRange = Annotated[list[Annotated[int, Field(ge=0, le=MAX_OBSTACLES)]], Field(min_length=2, max_length=2)]
 
 
+class BoardMotionDoc(_Doc):
+    """The board, with its socket, moves once per trial after the policy has started: it glides
+    to a shifted and turned pose, drawn afresh per trial, and stays there. The robot is not
+    told: only what it sees and feels shows the move."""
+
+    shift_mm: Annotated[float, Field(ge=0, le=20)] = Field(3.0, description="Half-width of the uniform shift of the socket "
+                                                                            "in world x, and in y (mm).")
+    turn_deg: Annotated[float, Field(ge=0, le=20)] = Field(3.0, description="Half-width of the uniform turn about the "
+                                                                           "socket's vertical axis (deg).")
+    start_s: Annotated[list[Annotated[float, Field(ge=0, le=600)]], Field(min_length=2, max_length=2)] = Field(
+        [0.2, 1.0], description="Range of when the move starts after the policy does (s), drawn uniformly.")
+    duration_s: Annotated[float, Field(gt=0, le=60)] = Field(0.5, description="How long the move takes (s), easing in "
+                                                                                "and out.")
+
+
 class ObstaclesDoc(_Doc):
     """Distractor boxes on the board around the socket, drawn afresh per trial (or per
     collection iteration): count, size and place, kept clear of the socket."""
@@ -363,6 +379,10 @@ class CollectionDoc(_Doc):
                                                            "null: the cell's nominal light. Part of the scene: it changes the data.")
     obstacles: ObstaclesDoc | None = Field(None, description="Distractor boxes around the socket, drawn per iteration; null: "
                                                              "none. Part of the scene: it changes the data.")
+    grasp_yaws_deg: Annotated[list[GraspYaw], Field(min_length=1, max_length=16)] | None = Field(
+        None, description="Grasp yaws of the labeled iterations, added to grasp.angle_deg and cycled: iteration i holds "
+                          "the plug at the (i mod n)-th. Each iteration's targets and labels are taken about L_final for "
+                          "its grasp. null: every iteration at the nominal grasp. Part of the scene: it changes the data.")
 
 
 class ExecutionDoc(_Doc):
@@ -398,6 +418,11 @@ class EvaluationDoc(_Doc):
                                                            "cell's nominal light. Evaluation only: it retrains nothing.")
     obstacles: ObstaclesDoc | None = Field(None, description="Distractor boxes around the socket, drawn per trial; null: none. "
                                                              "Evaluation only: it retrains nothing.")
+    grasp_yaw_deg: Annotated[float, Field(gt=0, le=90)] | None = Field(None, description="Half-width of an extra grasp yaw drawn uniformly per "
+                                                                  "trial, on top of grasp.noise (deg); null: none. "
+                                                                  "Evaluation only: it retrains nothing.")
+    board_motion: BoardMotionDoc | None = Field(None, description="Move the board during each trial; null: it stands "
+                                                                  "still. Evaluation only: it retrains nothing.")
 
 
 # --- the document --------------------------------------------------------------------------

@@ -205,6 +205,16 @@ class Obstacles:
 
 
 @dataclass(frozen=True)
+class BoardMotion:
+    """The board moving during a trial (see spec.board_motion)."""
+
+    shift: float = 0.003  # half-width of the uniform shift in world x and in y (m)
+    turn: float = 0.05235987755982988  # half-width of the uniform turn about the socket's axis (rad), 3 deg
+    start: tuple[float, float] = (0.2, 1.0)  # range of its start after the trial's (s)
+    duration: float = 0.5  # (s)
+
+
+@dataclass(frozen=True)
 class Collection:
     """Algorithm 1 parameters (General Backward Learning)."""
 
@@ -219,6 +229,7 @@ class Collection:
     regrasp: bool = False  # True: each labeled iteration its own grasp draw, labelled for that grasp
     lighting: Lighting | None = None  # None: the cell's nominal light
     obstacles: Obstacles | None = None  # None: a bare board
+    grasp_yaws: tuple[float, ...] | None = None  # labeled iteration i at the nominal yaw + [i mod n] (rad); None: nominal
 
 
 @dataclass(frozen=True)
@@ -248,6 +259,8 @@ class Evaluation:
     grasp: str = "fresh"  # "fresh" per trial, or "carry" the previous trial's (see schema)
     lighting: Lighting | None = None  # None: the cell's nominal light
     obstacles: Obstacles | None = None  # None: a bare board
+    grasp_yaw: float | None = None  # half-width of an extra uniform grasp yaw per trial (rad); None: none
+    board_motion: BoardMotion | None = None  # None: the board stands still
 
 
 @dataclass(frozen=True)
