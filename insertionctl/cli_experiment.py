@@ -18,6 +18,7 @@ def experiment(
                                                       "trials, a shorter schedule (what CI runs)."),
     task: str = typer.Option(None, "--task", help="Only these of the experiment's tasks, e.g. ac_2pin (a,b for "
                                                   "several)."),
+    arm_names: str = typer.Option(None, "--arm", help="Only these of the experiment's named arms (a,b for several)."),
     seeds: str = typer.Option(None, "--seeds", help="Training seeds, e.g. 0,1 (default: the experiment's)."),
     out_dir: Path = typer.Option(None, "--out", help="Folder of the arms' runs (default runs/experiments/NAME, "
                                                      "NAME-small with --small)."),
@@ -62,15 +63,30 @@ def experiment(
     unknown = [t for t in chosen if t not in exp.tasks]
     if unknown:
         bad(f"--task: {unknown[0]!r} is not a task of experiment {exp.name} ({', '.join(exp.tasks)})")
-    specs = {}
+    arms = [a for a in (arm_names or "").split(",") if a]
+    named = list(dict.fromkeys(a.arm for a in exp.arms if a.arm))
+    unknown = [a for a in arms if a not in named]
+    if unknown:
+        bad(f"--arm: {unknown[0]!r} is not an arm of experiment {exp.name} ({', '.join(named) or 'it has no named arms'})")
+    specs: dict = {}
+
+    def load(task_path: str):
+        if task_path not in specs:
+            specs[task_path] = cli._load_or_exit(task_path)
+        return specs[task_path]
+
     runs, plans = [], []
     try:
         for arm in exp.arms:
-            if chosen and arm.base_task not in chosen:
+            if (chosen and arm.base_task not in chosen) or (arms and arm.arm not in arms):
                 continue
-            spec = specs.get(arm.task) or specs.setdefault(arm.task, cli._load_or_exit(arm.task))
+            spec = load(arm.task)
+            conditions = tuple((label, load(path)) for label, path in arm.conditions)
+            other = next((path for (_, path), (_, c) in zip(arm.conditions, conditions) if c.name != spec.name), None)
+            if other:
+                bad(f"{other}: condition task {load(other).name!r} is not the arm's task {spec.name!r}")
             for target in run_targets([spec], arm.recipe, arm.folder, seed_list):
-                stages = plan(target.spec, target.recipe, target.folder, set(force or []))
+                stages = plan(target.spec, target.recipe, target.folder, set(force or []), conditions=conditions)
                 plans.append((target, stages))
                 runs.append((arm, target, [s.name.split(":", 1)[1] for s in stages if s.kind == "eval"]))
     except (BadInput, SpecError) as e:
@@ -80,7 +96,7 @@ def experiment(
         return
     folder = report_dir or (exp.arms[0].folder.parent if exp.arms else Path("."))
     command = ["insertionctl", "experiment", name] + (["--small"] if small else []) + \
-              (["--task", task] if task else []) + (["--seeds", seeds] if seeds else []) + (["--out", str(out_dir)] if out_dir else []) + \
+              (["--task", task] if task else []) + (["--arm", arm_names] if arm_names else []) + (["--seeds", seeds] if seeds else []) + (["--out", str(out_dir)] if out_dir else []) + \
               (["--report", str(report_dir)] if report_dir else [])
     try:
         rows = experiment_report.collect_rows(runs)

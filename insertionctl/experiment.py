@@ -50,6 +50,14 @@ class ArmDoc(_Doc):
                                                                "bench/tasks/lighting_data/{task}.yaml.")
     edits: dict[str, Any] = Field(default_factory=dict, description="Recipe fields this arm changes (a recipe "
                                                                      "fragment).")
+    conditions: list[str] | None = Field(None, description="Labels of the experiment's conditions this arm's network "
+                                                           "is also evaluated under (default: all of them).")
+
+
+class ConditionDoc(_Doc):
+    label: str = Field(pattern=SLUG, description="The condition's name in folders (eval/POLICY@LABEL) and tables.")
+    task: str = Field(min_length=1, description="The task file whose evaluation section sets the condition, with "
+                                                "{task} for the task's name, e.g. bench/tasks/lighting/{task}.yaml.")
 
 
 class SweepDoc(_Doc):
@@ -81,15 +89,27 @@ class ExperimentDoc(_Doc):
     edits: dict[str, Any] = Field(default_factory=dict, description="Recipe fields every arm changes.")
     arms: list[ArmDoc] = Field(default_factory=list, description="Named arms (default: one, the base recipe).")
     sweep: SweepDoc | None = Field(None, description="One recipe field swept over values, in every arm.")
+    conditions: list[ConditionDoc] = Field(default_factory=list, description="Evaluations of every arm's learned "
+                                                                             "policies under other task files' "
+                                                                             "evaluation sections, e.g. a scene "
+                                                                             "variation the network was not trained "
+                                                                             "with.")
     small: SmallDoc = Field(default_factory=SmallDoc, description="The small version (--small), for CI.")
 
     @field_validator("arms")
     @classmethod
     def _distinct_labels(cls, arms: list[ArmDoc]) -> list[ArmDoc]:
-        labels = [a.label for a in arms]
-        if len(set(labels)) != len(labels):
-            raise ValueError(f"label {next(x for x in labels if labels.count(x) > 1)!r} is given twice")
+        _distinct_labels_of(arms)
         return arms
+
+    _distinct_conditions = field_validator("conditions")(classmethod(lambda cls, v: _distinct_labels_of(v)))
+
+
+def _distinct_labels_of(items: list) -> list:
+    labels = [a.label for a in items]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"label {next(x for x in labels if labels.count(x) > 1)!r} is given twice")
+    return items
 
 
 @dataclass(frozen=True)
@@ -103,6 +123,7 @@ class Arm:
     base_task: str  # the experiment's task it stands for (`task` unless the arm names its own file)
     recipe: Recipe
     folder: Path  # OUT/LABEL: `run --out`
+    conditions: tuple[tuple[str, str], ...] = ()  # (label, task file) its network is also evaluated under
 
 
 @dataclass(frozen=True)
@@ -157,6 +178,12 @@ def load_experiment(path: str | Path, small: bool = False, out: Path | None = No
     doc, problems, lines, shown = document.read_document(path, ExperimentDoc, "experiment", ExperimentError)
     if doc is not None and doc.small.values is not None and doc.sweep is None:
         problems.append(document.problem(shown, lines, ("small", "values"), "needs a sweep to take values of"))
+    known = [c.label for c in doc.conditions] if doc is not None else []
+    for i, arm in enumerate(doc.arms if doc is not None else []):
+        for j, label in enumerate(arm.conditions or []):
+            if label not in known:
+                problems.append(document.problem(shown, lines, ("arms", i, "conditions", j),
+                                                 f"no condition {label!r} (conditions: {', '.join(known) or 'none'})"))
     if problems:
         raise ExperimentError("\n".join(str(p) for p in sorted(problems, key=lambda p: p.line or 0)), problems)
     try:
@@ -195,7 +222,10 @@ def load_experiment(path: str | Path, small: bool = False, out: Path | None = No
                     continue
                 recipe = recipe_from_doc(recipe_doc, f"{shown} ({label})")
                 task_path = arm.task.replace("{task}", task) if arm.task else task
-                arms.append(Arm(label, arm.label if doc.arms else "", value, task_path, task, recipe, out / label))
+                chosen = [c for c in doc.conditions if arm.conditions is None or c.label in arm.conditions]
+                conditions = tuple((c.label, c.task.replace("{task}", task)) for c in chosen)
+                arms.append(Arm(label, arm.label if doc.arms else "", value, task_path, task, recipe, out / label,
+                                conditions))
     if problems:
         unique = list(dict.fromkeys(problems))
         raise ExperimentError("\n".join(str(p) for p in unique), unique)

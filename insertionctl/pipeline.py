@@ -35,7 +35,7 @@ class Stage:
     needs: list[str] = field(default_factory=list)
     key: str = ""
     status: str = ""  # reuse | run | resume (an interrupted run of the same key) | stale | forced
-    spec: TaskSpec | None = None  # the task a collect stage collects (default: the run's)
+    spec: TaskSpec | None = None  # the task a collect stage collects, or an eval stage runs under (default: the run's)
 
     @property
     def kind(self) -> str:
@@ -110,8 +110,11 @@ def run_targets(specs: list[TaskSpec], recipe: Recipe, out: Path | None, seeds: 
     return targets
 
 
-def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozenset(), cell=None) -> list[Stage]:
-    """The stages of one run on `cell` (a `cellfile.CellFile`; default: the simulated cell)."""
+def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozenset(), cell=None,
+         conditions: tuple[tuple[str, TaskSpec], ...] = ()) -> list[Stage]:
+    """The stages of one run on `cell` (a `cellfile.CellFile`; default: the simulated cell).
+    `conditions` ((label, spec) pairs, same connector) add an evaluation of each learned policy
+    under that spec's evaluation, `eval:POLICY@LABEL`, beside the run's own."""
     from insertionctl.cellfile import cell_key
     from insertionctl.robot.camera_rig import CameraConfig
 
@@ -152,6 +155,9 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
         if other_cell:
             settings["cell"] = other_cell
         stages.append(Stage(f"eval:{policy}", layout.eval(policy), settings, needs))
+        for label, variant in conditions if needs else ():  # a baseline has no network to test elsewhere
+            stages.append(Stage(f"eval:{policy}@{label}", layout.eval(f"{policy}@{label}"), dict(settings), needs,
+                                spec=variant))
     keys: dict[str, str] = {}
     stale: set[str] = set()
     for s in stages:
@@ -165,7 +171,10 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
         # held-out task's edits do not retrain a network that never saw its data
         # and a collect stage only on the scene, so editing how a task is executed or evaluated
         # re-runs its evaluations alone
-        own = scene_hash(s.spec) if s.spec is not None else (None if s.name == "train" else spec_hash(spec))
+        if s.kind == "eval":
+            own = spec_hash(s.spec or spec)
+        else:
+            own = scene_hash(s.spec) if s.spec is not None else (None if s.name == "train" else spec_hash(spec))
         s.key = content_hash({"spec": own, "stage": s.name, "settings": settings,
                               "needs": [keys[n] for n in s.needs]})
         keys[s.name] = s.key
@@ -277,8 +286,9 @@ def _run_eval(s: Stage, ctx: RunContext) -> dict:
     from insertionctl.evaluate.runner import EvalConfig, prepare_evaluation
 
     policy, ev = s.settings["policy"], ctx.recipe.eval
+    spec = s.spec or ctx.spec  # a condition's evaluation runs under its own spec
     ck = ctx.stages["train"].folder if "train" in s.needs else None  # its policy.json (checkpoint.pt before policies)
-    config = EvalConfig(ctx.spec, policy, s.settings["trials"], s.settings["seed"], s.folder, ck, s.settings["record"],
+    config = EvalConfig(spec, policy, s.settings["trials"], s.settings["seed"], s.folder, ck, s.settings["record"],
                         regrasp=ev.regrasp, insert_only=ev.insert_only, grasp=ev.grasp,
                         bounded=s.settings.get("bounded", False), cell=ctx.cell, executor=ctx.executor_for(ev.workers))
     evaluation = prepare_evaluation(config)
@@ -286,7 +296,7 @@ def _run_eval(s: Stage, ctx: RunContext) -> dict:
     if not evaluation.parallel and (ex.is_ray or (ex.workers or 1) > 1) and ctx.console is not None:
         ctx.console.print(f"eval:{policy}: grasp carry: each trial starts with the grip the last one left, so the "
                           "trials run one after another, here")
-    with ctx.progress(f"eval {ctx.spec.name} {policy}", s.settings["trials"]) as bar:
+    with ctx.progress(f"eval {spec.name} {s.name.split(':', 1)[1]}", s.settings["trials"]) as bar:
         summary = evaluation.run(lambda t: bar.advance())
     return {"summary": summary}
 

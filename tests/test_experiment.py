@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 from insertionctl.cli import app
 from insertionctl.experiment import ExperimentError, list_experiments, load_experiment, resolve_experiment
 from insertionctl.learn.recipe import load_recipe, resolve_recipe
+from insertionctl.spec import resolve_task
 from tests.conftest import line_of
 
 runner = CliRunner()
@@ -90,10 +91,16 @@ def test_a_bad_edit_is_one_line_at_the_line_that_made_it(tmp_path, snippet, need
     assert result.exit_code == 2 and reason in result.output
 
 
-def test_the_cli_refuses_a_task_the_experiment_does_not_have(tmp_path):
+def test_the_cli_refuses_a_task_or_arm_the_experiment_does_not_have(tmp_path):
     result = runner.invoke(app, ["experiment", "sample_efficiency", "--task", "hdmi", "--dry-run"])
     assert result.exit_code == 2
     assert "--task: 'hdmi' is not a task of experiment sample_efficiency (ac_2pin, usb)" in result.output
+    result = runner.invoke(app, ["experiment", "robustness", "--arm", "plain,dark", "--dry-run"])
+    assert result.exit_code == 2
+    assert "--arm: 'dark' is not an arm of experiment robustness (plain, lighting_data, obstacles_data, grasp_data)" \
+        in result.output
+    chosen = runner.invoke(app, ["experiment", "robustness", "--arm", "grasp_data", "--dry-run"])
+    assert chosen.exit_code == 0 and chosen.output.count("plan: ") == 1 and "robustness:grasp_data" in chosen.output
 
 
 def test_the_small_version_runs_every_arm_caches_and_writes_its_page(tmp_path, monkeypatch):
@@ -123,3 +130,49 @@ def test_the_small_version_runs_every_arm_caches_and_writes_its_page(tmp_path, m
     assert second.exit_code == 0, second.output
     assert second.output.count("collect reused") == 2 and " ran " not in second.output
     assert (tmp_path / "rep" / "sample_efficiency.md").read_text() == before
+
+
+def test_conditions_evaluate_the_same_network_under_other_task_files(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    turned = tmp_path / "variants" / "ac_2pin.yaml"
+    turned.parent.mkdir()
+    turned.write_text(resolve_task("ac_2pin").read_text() + "\nevaluation:\n  grasp_yaw_deg: 30\n")
+    exp = _write(tmp_path, """\
+name: e
+tasks: [ac_2pin]
+edits:
+  collect: {unlabeled: 0, image_size: 32}
+  eval: {policies: [delta], trials: 5, record: 0}
+  train: {image_size: 32, batch_size: 16, steps: 40, eval_every: 20}
+sweep: {field: collect.iterations, values: [10]}
+conditions:
+  - {label: turned, task: "variants/{task}.yaml"}
+""")
+    result = runner.invoke(app, ["experiment", str(exp), "--out", "runs/se", "--report", "rep"])
+    assert result.exit_code == 0, result.output
+    done = next(line for line in result.output.splitlines() if line.startswith("collect "))
+    assert "eval:delta ran" in done and "eval:delta@turned ran" in done
+    seed0 = tmp_path / "runs/se/iterations-10/ac_2pin/seed0"
+    under = json.loads((seed0 / "eval" / "delta@turned" / "summary.json").read_text())
+    own = json.loads((seed0 / "eval" / "delta" / "summary.json").read_text())
+    assert under["checkpoint"] == own["checkpoint"] and under["conditions"] == ["grasp_yaw"] and "conditions" not in own
+    turns = [json.loads(line)["start_grip"][5] for line in (seed0 / "eval/delta@turned/trials.jsonl").read_text().splitlines()]
+    plain = [json.loads(line)["start_grip"][5] for line in (seed0 / "eval/delta/trials.jsonl").read_text().splitlines()]
+    assert max(abs(a - b) for a, b in zip(turns, plain)) > 0.05  # held up to 30 deg round: another evaluation
+    page = (tmp_path / "rep" / "e.md").read_text()
+    assert "| evaluated under |" in page and "| turned |" in page and "| its own task |" in page
+
+
+def test_a_condition_must_be_one_the_experiment_has(tmp_path):
+    text = "name: e\ntasks: [square_peg]\nconditions:\n  - {label: lit, task: x}\narms:\n  - {label: a, conditions: [dark]}\n"
+    with pytest.raises(ExperimentError, match=r"exp.yaml:6: arms\[0\].conditions\[0\]: no condition 'dark' \(conditions: lit\)"):
+        load_experiment(_write(tmp_path, text))
+
+
+def test_the_robustness_study_evaluates_the_plain_network_under_every_condition():
+    exp = load_experiment(resolve_experiment("robustness"))
+    by = {a.arm: a for a in exp.arms}
+    assert [c for c, _ in by["plain"].conditions] == ["lighting", "obstacles", "grasp_yaw", "board_motion"]
+    assert all(Path(t).is_file() for a in exp.arms for _, t in a.conditions if "/" in t)
+    assert by["grasp_data"].task == "bench/tasks/grasp_yaw_data/square_peg.yaml"
+    assert [c for c, _ in by["grasp_data"].conditions] == ["nominal"]

@@ -28,6 +28,7 @@ class Row:
     validation: dict | None
     seconds: float  # the stages' own times, summed (collect, train and this run's evaluations)
     samples: int | None = None  # samples the network trained on (labeled and not), None: not read
+    condition: str = ""  # the experiment condition it was evaluated under ("" : the arm's own evaluation)
 
 
 def _stages(folder: Path, pattern: str) -> list[dict]:
@@ -66,8 +67,9 @@ def collect_rows(runs) -> list[Row]:
                 summary = json.loads(f.read_text())
             except (OSError, ValueError) as e:
                 raise BadInput(f"{f}: no evaluation summary ({type(e).__name__})") from None
-            rows.append(Row(target.spec.name, arm.arm, arm.value, target.recipe.train.seed, policy, summary,
-                            None if v is None else task_validation(v, target.spec.name), seconds, samples))
+            name, _, condition = policy.partition("@")
+            rows.append(Row(target.spec.name, arm.arm, arm.value, target.recipe.train.seed, name, summary,
+                            None if v is None else task_validation(v, target.spec.name), seconds, samples, condition))
     return rows
 
 
@@ -84,15 +86,16 @@ def _minutes(seconds: float) -> str:
 
 def table(rows: list[Row], sweep_label: str) -> str:
     units = " / ".join(f"{a} ({AXIS_UNITS[a]})" for a in HELD_OUT_AXES)
-    head = ["task", "arm", sweep_label, "samples", "seed", "policy", "success", "95% CI", "mean time (s)",
+    head = ["task", "arm", sweep_label, "samples", "seed", "policy", "evaluated under", "success", "95% CI", "mean time (s)",
             "peak force mean (N)", f"held-out error, {units}", "stage time (min)"]
-    keep = [i for i, h in enumerate(head) if h and not (h == "arm" and not any(r.arm for r in rows))]
+    unused = {"arm": not any(r.arm for r in rows), "evaluated under": not any(r.condition for r in rows)}
+    keep = [i for i, h in enumerate(head) if h and not unused.get(h)]
     lines = ["| " + " | ".join(head[i] for i in keep) + " |", "|" + "---|" * len(keep)]
     for r in rows:
         s = r.summary
         lo, hi = s["success_ci95"]
         cells = [r.task, r.arm, "" if r.value is None else str(r.value), "-" if r.samples is None else str(r.samples),
-                 str(r.seed), r.policy,
+                 str(r.seed), r.policy, r.condition or "its own task",
                  f"{s['successes']}/{s['trials']}", f"{100 * _float(lo):.0f}-{100 * _float(hi):.0f}%",
                  num(s.get("time_mean_s")), num(s.get("peak_force_mean_n"), ".1f"), _held_out(r.validation),
                  _minutes(r.seconds)]
@@ -126,22 +129,27 @@ def _numeric(values) -> bool:
 
 def plot(exp, rows: list[Row], out: Path) -> Path:
     """Success (with its 95% interval) and mean time against the swept value, a line per task,
-    arm, policy and seed; bars per arm without a numeric sweep."""
+    arm, policy, condition and seed; without a numeric sweep, a bar per arm and condition."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    series: dict[tuple, list[Row]] = {}
-    for r in rows:
-        series.setdefault((r.task, r.arm, r.policy, r.seed), []).append(r)
     values = [r.value for r in rows]
     numeric = exp.sweep_field is not None and _numeric(values)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    categories = list(dict.fromkeys((r.arm, repr(r.value)) for r in rows))
+
+    def under(r: Row) -> str:
+        return f"under {r.condition}" if r.condition else ""
+
+    series: dict[tuple, list[Row]] = {}
+    for r in rows:
+        key = (r.task, r.arm, r.policy, under(r), f"seed {r.seed}") if numeric else (r.task, r.policy, f"seed {r.seed}")
+        series.setdefault(key, []).append(r)
+    categories = list(dict.fromkeys((r.arm, "" if r.value is None else str(r.value), under(r)) for r in rows))
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(max(7, 1.1 * len(categories)), 6), sharex=True)
     width = 0.8 / max(1, len(series))
     for j, (key, rs) in enumerate(series.items()):
-        label = " ".join(str(k) for k in (key[0], key[1], key[2], f"seed {key[3]}") if k != "")
+        label = " ".join(k for k in key if k)
         rate = [100 * r.summary["success_rate"] for r in rs]
         bars = np.array([success_error_bars(r.summary) for r in rs]).T
         times = [_float(r.summary.get("time_mean_s")) for r in rs]
@@ -150,9 +158,9 @@ def plot(exp, rows: list[Row], out: Path) -> Path:
             a1.errorbar(x, rate, yerr=bars, marker="o", capsize=3, label=label)
             a2.plot(x, times, marker="o", label=label)
         else:
-            x = np.array([categories.index((r.arm, repr(r.value))) for r in rs]) + j * width
-            a1.bar(x, rate, width, yerr=bars, capsize=3, label=label)
-            a2.bar(x, times, width, label=label)
+            x = np.array([categories.index((r.arm, "" if r.value is None else str(r.value), under(r))) for r in rs])
+            a1.bar(x + j * width, rate, width, yerr=bars, capsize=3, label=label)
+            a2.bar(x + j * width, times, width, label=label)
     if numeric:
         if max(values) >= 8 * max(min(values), 1e-12):
             a2.set_xscale("log")
@@ -160,8 +168,8 @@ def plot(exp, rows: list[Row], out: Path) -> Path:
             a2.set_xticks(ticks, [str(v) for v in ticks])
         a2.set_xlabel(exp.sweep_label)
     else:
-        names = [" ".join(p for p in (arm, "" if v == "None" else v) if p) for arm, v in categories]
-        a2.set_xticks(np.arange(len(categories)) + width * (len(series) - 1) / 2, names)
+        names = ["\n".join(p for p in c if p) or "base" for c in categories]
+        a2.set_xticks(np.arange(len(categories)) + width * (len(series) - 1) / 2, names, fontsize=8)
     a1.set_ylabel("success (%)")
     a1.set_ylim(0, 105)
     a1.legend(fontsize=8, loc="lower right")
