@@ -51,9 +51,9 @@ def experiment(
     bad_force = [f for f in (force or []) if f.split(":")[0] not in STAGE_KINDS]
     if bad_force:
         bad(f"--force: unknown stage {bad_force[0]!r} (collect, train, eval or eval:POLICY)")
-    for folder, option in ((out_dir, "--out"), (report_dir, "--report")):
-        if folder is not None:
-            cli._check(check_out_folder, folder)
+    for given in (out_dir, report_dir):
+        if given is not None:
+            cli._check(check_out_folder, given)
     try:
         exp = load_experiment(resolve_experiment(name), small, out_dir)
     except ExperimentError as e:
@@ -82,9 +82,9 @@ def experiment(
                 continue
             spec = load(arm.task)
             conditions = tuple((label, load(path)) for label, path in arm.conditions)
-            other = next((path for (_, path), (_, c) in zip(arm.conditions, conditions) if c.name != spec.name), None)
-            if other:
-                bad(f"{other}: condition task {load(other).name!r} is not the arm's task {spec.name!r}")
+            for (_, path), (_, variant) in zip(arm.conditions, conditions):
+                if variant.name != spec.name:
+                    bad(f"{path}: condition task {variant.name!r} is not the arm's task {spec.name!r}")
             for target in run_targets([spec], arm.recipe, arm.folder, seed_list):
                 stages = plan(target.spec, target.recipe, target.folder, set(force or []), conditions=conditions)
                 plans.append((target, stages))
@@ -95,9 +95,9 @@ def experiment(
     if dry_run:
         return
     folder = report_dir or (exp.arms[0].folder.parent if exp.arms else Path("."))
+    given = (("--task", task), ("--arm", arm_names), ("--seeds", seeds), ("--out", out_dir), ("--report", report_dir))
     command = ["insertionctl", "experiment", name] + (["--small"] if small else []) + \
-              (["--task", task] if task else []) + (["--arm", arm_names] if arm_names else []) + (["--seeds", seeds] if seeds else []) + (["--out", str(out_dir)] if out_dir else []) + \
-              (["--report", str(report_dir)] if report_dir else [])
+        [part for flag, value in given if value is not None for part in (flag, str(value))]
     try:
         rows = experiment_report.collect_rows(runs)
     except BadInput as e:

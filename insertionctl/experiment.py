@@ -201,22 +201,7 @@ def load_experiment(path: str | Path, small: bool = False, out: Path | None = No
     for task in doc.tasks:
         for i, arm in enumerate(named):
             for j, value in enumerate(values):
-                origin: dict = {}  # recipe field -> the experiment-file location that set it
-                keys: dict = {}  # the same, where an unknown field is the sweep's name, not its value
-                data = _merge(base, doc.edits, ("edits",), origin)
-                data = _merge(data, arm.edits, ("arms", i, "edits") if doc.arms else ("edits",), origin)
-                if sweep is not None:
-                    value_loc = ("small", "values", j) if small and doc.small.values else ("sweep", "values", j)
-                    data = _merge(data, _dotted(sweep.field, value), (), origin)
-                    origin[tuple(sweep.field.split("."))] = value_loc
-                    keys[tuple(sweep.field.split("."))] = ("sweep", "field")
-                if small:
-                    data = _merge(data, doc.small.edits, ("small", "edits"), origin)
-                    data = _merge(data, {"eval": {"trials": doc.small.trials}}, ("small",), origin)
-                parts = ([arm.label] if doc.arms else []) + ([_value_label(sweep.field, value)] if sweep else [])
-                label = "_".join(parts) or "base"
-                data["name"] = f"{doc.name}:{label}"
-                recipe_doc, errors = _validated(data, origin, keys, shown, lines)
+                label, recipe_doc, errors = _arm_recipe(doc, base, i, arm, j, value, small, shown, lines)
                 problems += errors
                 if recipe_doc is None:
                     continue
@@ -231,6 +216,31 @@ def load_experiment(path: str | Path, small: bool = False, out: Path | None = No
         raise ExperimentError("\n".join(str(p) for p in unique), unique)
     return Experiment(doc.name, doc.description, doc.paper, path, tuple(doc.tasks), sweep.field if sweep else None,
                       (sweep.label or sweep.field) if sweep else "", tuple(doc.seeds), tuple(arms), small)
+
+
+def _arm_recipe(doc: ExperimentDoc, base: dict, i: int, arm: ArmDoc, j: int, value: Any, small: bool, shown: str,
+                lines: dict) -> tuple[str, RecipeDoc | None, list]:
+    """One arm's folder label and validated recipe (None, with its problems, if it is not valid):
+    the base recipe, then the experiment's edits, the arm's, the sweep value and the small
+    version's, each later one winning."""
+    sweep = doc.sweep
+    origin: dict = {}  # recipe field -> the experiment-file location that set it
+    keys: dict = {}  # the same, where an unknown field is the sweep's name, not its value
+    data = _merge(base, doc.edits, ("edits",), origin)
+    data = _merge(data, arm.edits, ("arms", i, "edits") if doc.arms else ("edits",), origin)
+    if sweep is not None:
+        data = _merge(data, _dotted(sweep.field, value), (), origin)
+        field = tuple(sweep.field.split("."))
+        origin[field] = ("small", "values", j) if small and doc.small.values else ("sweep", "values", j)
+        keys[field] = ("sweep", "field")
+    if small:
+        data = _merge(data, doc.small.edits, ("small", "edits"), origin)
+        data = _merge(data, {"eval": {"trials": doc.small.trials}}, ("small",), origin)
+    parts = ([arm.label] if doc.arms else []) + ([_value_label(sweep.field, value)] if sweep else [])
+    label = "_".join(parts) or "base"
+    data["name"] = f"{doc.name}:{label}"
+    recipe_doc, errors = _validated(data, origin, keys, shown, lines)
+    return label, recipe_doc, errors
 
 
 def _validated(data: dict, origin: dict, keys: dict, shown: str, lines: dict) -> tuple[RecipeDoc | None, list]:

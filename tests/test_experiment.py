@@ -4,6 +4,7 @@ refused at their line, and the small version runs end to end, caches and writes 
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 
@@ -103,12 +104,27 @@ def test_the_cli_refuses_a_task_or_arm_the_experiment_does_not_have(tmp_path):
     assert chosen.exit_code == 0 and chosen.output.count("plan: ") == 1 and "robustness:grasp_data" in chosen.output
 
 
-def test_the_small_version_runs_every_arm_caches_and_writes_its_page(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    args = ["experiment", "sample_efficiency", "--small", "--task", "ac_2pin", "--out", "runs/se", "--report", "rep"]
-    first = runner.invoke(app, args)
+SMALL = ["experiment", "sample_efficiency", "--small", "--task", "ac_2pin", "--out", "runs/se", "--report", "rep"]
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    """sample_efficiency's small version on ac_2pin, run once for the tests below, in its own
+    folder: (that folder, the command's result)."""
+    root = tmp_path_factory.mktemp("experiment")
+    before = os.getcwd()
+    os.chdir(root)
+    try:
+        return root, runner.invoke(app, SMALL)
+    finally:
+        os.chdir(before)
+
+
+def test_the_small_version_runs_every_arm_caches_and_writes_its_page(small_run, monkeypatch):
+    root, first = small_run
+    monkeypatch.chdir(root)
     assert first.exit_code == 0, first.output
-    page = (tmp_path / "rep" / "sample_efficiency.md").read_text()
+    page = (root / "rep" / "sample_efficiency.md").read_text()
     assert page.startswith("# Experiment: sample_efficiency (small version)\n")
     assert "insertionctl experiment sample_efficiency --small --task ac_2pin --out runs/se --report rep" in page
     rows = [line for line in page.splitlines() if line.startswith("| ac_2pin |")]
@@ -116,28 +132,29 @@ def test_the_small_version_runs_every_arm_caches_and_writes_its_page(tmp_path, m
     for r in rows:
         k, n = map(int, re.search(r"\| (\d+)/(\d+) \|", r).groups())
         assert n == 5 and 0 <= k <= 5
-    assert (tmp_path / "rep" / "sample_efficiency.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (root / "rep" / "sample_efficiency.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for value in (10, 20):  # each arm is its own run of its own recipe
-        seed0 = tmp_path / f"runs/se/iterations-{value}/ac_2pin/seed0"
+        seed0 = root / f"runs/se/iterations-{value}/ac_2pin/seed0"
         collected = json.loads((seed0 / "collect" / "stage.json").read_text())
         assert collected["settings"]["iterations"] == value
         validation = json.loads((seed0 / "train" / "validation.json").read_text())
         row = rows[[10, 20].index(value)]
         assert row.startswith(f"| ac_2pin | {value} | {collected['samples']} | 0 | delta |")
         assert f"| {validation['delta']['x']:.2f} / {validation['delta']['y']:.2f} / " in row
-    before = page
-    second = runner.invoke(app, args)
+    second = runner.invoke(app, SMALL)
     assert second.exit_code == 0, second.output
     assert second.output.count("collect reused") == 2 and " ran " not in second.output
-    assert (tmp_path / "rep" / "sample_efficiency.md").read_text() == before
+    assert (root / "rep" / "sample_efficiency.md").read_text() == page
 
 
-def test_conditions_evaluate_the_same_network_under_other_task_files(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    turned = tmp_path / "variants" / "ac_2pin.yaml"
+def test_conditions_evaluate_the_same_network_under_other_task_files(small_run, monkeypatch):
+    root, _ = small_run
+    monkeypatch.chdir(root)
+    turned = root / "variants" / "ac_2pin.yaml"
     turned.parent.mkdir()
     turned.write_text(resolve_task("ac_2pin").read_text() + "\nevaluation:\n  grasp_yaw_deg: 30\n")
-    exp = _write(tmp_path, """\
+    # the small version's iterations-10 arm again, written out: its stages are found and reused
+    exp = _write(root, """\
 name: e
 tasks: [ac_2pin]
 edits:
@@ -151,15 +168,16 @@ conditions:
     result = runner.invoke(app, ["experiment", str(exp), "--out", "runs/se", "--report", "rep"])
     assert result.exit_code == 0, result.output
     done = next(line for line in result.output.splitlines() if line.startswith("collect "))
-    assert "eval:delta ran" in done and "eval:delta@turned ran" in done
-    seed0 = tmp_path / "runs/se/iterations-10/ac_2pin/seed0"
+    assert done.startswith("collect reused") and "train reused" in done and "eval:delta reused" in done
+    assert "eval:delta@turned ran" in done
+    seed0 = root / "runs/se/iterations-10/ac_2pin/seed0"
     under = json.loads((seed0 / "eval" / "delta@turned" / "summary.json").read_text())
     own = json.loads((seed0 / "eval" / "delta" / "summary.json").read_text())
     assert under["checkpoint"] == own["checkpoint"] and under["conditions"] == ["grasp_yaw"] and "conditions" not in own
     turns = [json.loads(line)["start_grip"][5] for line in (seed0 / "eval/delta@turned/trials.jsonl").read_text().splitlines()]
     plain = [json.loads(line)["start_grip"][5] for line in (seed0 / "eval/delta/trials.jsonl").read_text().splitlines()]
     assert max(abs(a - b) for a, b in zip(turns, plain)) > 0.05  # held up to 30 deg round: another evaluation
-    page = (tmp_path / "rep" / "e.md").read_text()
+    page = (root / "rep" / "e.md").read_text()
     assert "| evaluated under |" in page and "| turned |" in page and "| its own task |" in page
 
 
