@@ -24,6 +24,8 @@ def experiment(
                                                      "NAME-small with --small)."),
     report_dir: Path = typer.Option(None, "--report", help="Folder for NAME.md and NAME.png (default: --out)."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Print every arm's plan only."),
+    report_only: bool = typer.Option(False, "--report-only", help="Run nothing: write the page and figure from the "
+                                                                  "evaluations already made, naming those not yet made."),
     force: list[str] = typer.Option(None, "--force", help="Re-run this stage (collect, train, eval) and what follows, "
                                                           "in every arm."),
     workers: int = typer.Option(None, "--workers", min=1, help="Workers per collect and eval stage (as run)."),
@@ -91,17 +93,22 @@ def experiment(
                 runs.append((arm, target, [s.name.split(":", 1)[1] for s in stages if s.kind == "eval"]))
     except (BadInput, SpecError) as e:
         bad(str(e))
-    cli.run_plans(plans, dry_run, ex, None)
+    if not report_only:
+        cli.run_plans(plans, dry_run, ex, None)
     if dry_run:
         return
     folder = report_dir or (exp.arms[0].folder.parent if exp.arms else Path("."))
     given = (("--task", task), ("--arm", arm_names), ("--seeds", seeds), ("--out", out_dir), ("--report", report_dir))
     command = ["insertionctl", "experiment", name] + (["--small"] if small else []) + \
         [part for flag, value in given if value is not None for part in (flag, str(value))]
+    missing: list[str] | None = [] if report_only else None
     try:
-        rows = experiment_report.collect_rows(runs)
+        rows = experiment_report.collect_rows(runs, missing)
     except BadInput as e:
         bad(str(e))
-    written = experiment_report.write(exp, rows, folder, shlex.join(command))
+    if not rows:
+        bad(f"experiment {exp.name}: no evaluation has been made yet (run it without --report-only)")
+    written = experiment_report.write(exp, rows, folder, shlex.join(command) + (" --report-only" if report_only else ""),
+                                      missing or ())
     out.print(experiment_report.table(rows, exp.sweep_label).rstrip())
     err.print("wrote " + ", ".join(map(str, written)))

@@ -147,6 +147,22 @@ def test_the_small_version_runs_every_arm_caches_and_writes_its_page(small_run, 
     assert (root / "rep" / "sample_efficiency.md").read_text() == page
 
 
+def test_report_only_runs_nothing_and_names_what_is_missing(small_run, monkeypatch):
+    root, _ = small_run
+    monkeypatch.chdir(root)
+    result = runner.invoke(app, ["experiment", "sample_efficiency", "--small", "--out", "runs/se", "--report", "partial",
+                                 "--report-only"])
+    assert result.exit_code == 0, result.output
+    assert not (root / "runs/se/iterations-10/usb").exists()  # usb's arms were not run
+    page = (root / "partial" / "sample_efficiency.md").read_text()
+    assert sum(line.startswith("| ac_2pin |") for line in page.splitlines()) == 2
+    assert "Not run yet: `runs/se/iterations-10/usb/seed0 delta`, `runs/se/iterations-20/usb/seed0 delta`." in page
+    empty = runner.invoke(app, ["experiment", "sample_efficiency", "--small", "--task", "usb", "--out", "runs/se",
+                                "--report", "none", "--report-only"])
+    assert empty.exit_code == 2 and "no evaluation has been made yet" in empty.output
+    assert not (root / "none").exists()
+
+
 def test_conditions_evaluate_the_same_network_under_other_task_files(small_run, monkeypatch):
     root, _ = small_run
     monkeypatch.chdir(root)

@@ -54,15 +54,19 @@ def _samples(folder: Path) -> int | None:
     return sum(counts) if counts and all(isinstance(c, int) for c in counts) else None
 
 
-def collect_rows(runs) -> list[Row]:
-    """[(Arm, RunTarget, policies)] -> their rows. `BadInput` (one line, naming the file) for
-    an evaluation that has not been made or cannot be read."""
+def collect_rows(runs, missing: list | None = None) -> list[Row]:
+    """[(Arm, RunTarget, policies)] -> their rows. An evaluation not made yet is named in
+    `missing` when given, else `BadInput` (one line, naming the file), as for one that cannot
+    be read."""
     rows = []
     for arm, target, policies in runs:
         v = read_validation(target.folder)
         seconds, samples = _stage_seconds(target.folder), _samples(target.folder)
         for policy in policies:
             f = RunLayout(target.folder).eval(policy) / "summary.json"
+            if missing is not None and not f.is_file():
+                missing.append(f"{target.folder} {policy}")
+                continue
             try:
                 summary = json.loads(f.read_text())
             except (OSError, ValueError) as e:
@@ -109,7 +113,7 @@ def _wall(rows: list[Row]) -> float:
     return sum(per_folder.values())
 
 
-def markdown(exp, rows: list[Row], command: str) -> str:
+def markdown(exp, rows: list[Row], command: str, missing: list[str] = ()) -> str:
     parts = [f"# Experiment: {exp.name}{' (small version)' if exp.small else ''}\n", "```\n" + command + "\n```\n"]
     if exp.description:
         parts.append(" ".join(exp.description.split()) + "\n")
@@ -120,6 +124,8 @@ def markdown(exp, rows: list[Row], command: str) -> str:
                  "reused from an earlier run counts its first run). Held-out error: the Delta head's median absolute "
                  "error on the network's validation iterations. Samples: what the collection recorded, the network's validation "
                  "iterations included.\n")
+    if missing:
+        parts.append("Not run yet: " + ", ".join(f"`{m}`" for m in missing) + ".\n")
     return "\n".join(parts)
 
 
@@ -128,8 +134,9 @@ def _numeric(values) -> bool:
 
 
 def plot(exp, rows: list[Row], out: Path) -> Path:
-    """Success (with its 95% interval) and mean time against the swept value, a line per task,
-    arm, policy, condition and seed; without a numeric sweep, a bar per arm and condition."""
+    """Success (with its 95% interval), mean time and mean peak force against the swept value, a
+    line per task, arm, policy, condition and seed; without a numeric sweep, a bar per arm and
+    condition."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -146,35 +153,39 @@ def plot(exp, rows: list[Row], out: Path) -> Path:
         key = (r.task, r.arm, r.policy, under(r), f"seed {r.seed}") if numeric else (r.task, r.policy, f"seed {r.seed}")
         series.setdefault(key, []).append(r)
     categories = list(dict.fromkeys((r.arm, "" if r.value is None else str(r.value), under(r)) for r in rows))
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(max(7, 1.1 * len(categories)), 6), sharex=True)
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(max(7, 1.1 * len(categories)), 8), sharex=True)
     width = 0.8 / max(1, len(series))
     for j, (key, rs) in enumerate(series.items()):
         label = " ".join(k for k in key if k)
         rate = [100 * r.summary["success_rate"] for r in rs]
         bars = np.array([success_error_bars(r.summary) for r in rs]).T
         times = [_float(r.summary.get("time_mean_s")) for r in rs]
+        forces = [_float(r.summary.get("peak_force_mean_n")) for r in rs]
         if numeric:
             x = [float(r.value) for r in rs]
             a1.errorbar(x, rate, yerr=bars, marker="o", capsize=3, label=label)
             a2.plot(x, times, marker="o", label=label)
+            a3.plot(x, forces, marker="o", label=label)
         else:
             x = np.array([categories.index((r.arm, "" if r.value is None else str(r.value), under(r))) for r in rs])
             a1.bar(x + j * width, rate, width, yerr=bars, capsize=3, label=label)
             a2.bar(x + j * width, times, width, label=label)
+            a3.bar(x + j * width, forces, width, label=label)
     if numeric:
         if max(values) >= 8 * max(min(values), 1e-12):
-            a2.set_xscale("log")
+            a3.set_xscale("log")
             ticks = sorted(set(values))
-            a2.set_xticks(ticks, [str(v) for v in ticks])
-        a2.set_xlabel(exp.sweep_label)
+            a3.set_xticks(ticks, [str(v) for v in ticks])
+        a3.set_xlabel(exp.sweep_label)
     else:
         names = ["\n".join(p for p in c if p) or "base" for c in categories]
-        a2.set_xticks(np.arange(len(categories)) + width * (len(series) - 1) / 2, names, fontsize=8)
+        a3.set_xticks(np.arange(len(categories)) + width * (len(series) - 1) / 2, names, fontsize=8)
     a1.set_ylabel("success (%)")
     a1.set_ylim(0, 105)
     a1.legend(fontsize=8, loc="lower right")
     a2.set_ylabel("mean time of successes (s)")
-    for a in (a1, a2):
+    a3.set_ylabel("mean peak force (N)")
+    for a in (a1, a2, a3):
         a.grid(alpha=0.3)
     trials = sorted({r.summary["trials"] for r in rows})
     a1.set_title(f"{exp.name}: trials per point {', '.join(map(str, trials))}", fontsize=9)
@@ -182,7 +193,7 @@ def plot(exp, rows: list[Row], out: Path) -> Path:
     return write_figure(out, fig)
 
 
-def write(exp, rows: list[Row], folder: Path, command: str) -> list[Path]:
+def write(exp, rows: list[Row], folder: Path, command: str, missing: list[str] = ()) -> list[Path]:
     page = folder / f"{exp.name}.md"
-    write_atomic(page, markdown(exp, rows, command).encode())
+    write_atomic(page, markdown(exp, rows, command, missing).encode())
     return [page, plot(exp, rows, folder / f"{exp.name}.png")]
