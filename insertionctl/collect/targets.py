@@ -90,15 +90,11 @@ def grasp_yaw_of(spec: TaskSpec, index: int) -> float:
     return yaws[index % len(yaws)] if yaws else 0.0
 
 
-def _turned(grip: Grip, yaw: float) -> Grip:
-    return Grip(grip.offset, (grip.angle[0], grip.angle[1], grip.angle[2] + yaw))
-
-
 def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> IterationPlan:
     rng = iteration_rng(seed, LABELED, index)
     yaw = grasp_yaw_of(spec, index)
     if yaw:  # the targets spread about L_final for this grasp, so the plug explores the hole as at yaw 0
-        final = final_pose_for(spec, final, _turned(nominal_grip(spec), yaw))
+        final = final_pose_for(spec, final, nominal_grip(spec).turned(yaw))
     z0 = final.position[2]
     # draw order fixed: p_X^0, p_X^1, p_Theta^0, p_Theta^1, z1, then the start pose
     x_high, x_low = _xy(spec, final, rng), _xy(spec, final, rng)
@@ -107,7 +103,7 @@ def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> Iteratio
     start = Pose(np.r_[_xy(spec, final, rng), z0 + free_height(spec)], _orientation(spec, final, rng))
     grip = sample_grip(spec, rng) if spec.collection.regrasp else None
     if yaw:
-        grip = _turned(grip or nominal_grip(spec), yaw)
+        grip = (grip or nominal_grip(spec)).turned(yaw)
     high = Pose(np.r_[x_high, z1], r_high)
     low = Pose(np.r_[x_low, z0], r_low)
     return IterationPlan(LABELED, index, start, (high, low), ("high", "low"), (0, 0), grip,

@@ -274,8 +274,7 @@ def trial_grip(cell: Cell, seed: int, trial: int) -> Grip:
     grip = sample_grip(cell.spec, trial_rng(seed, 1_000_000 + trial))
     extra = cell.spec.evaluation.grasp_yaw
     if extra:  # its own stream, so the grasp noise and everything else of the trial stay as without it
-        yaw = trial_rng(seed, 2_000_000 + trial).uniform(-extra, extra)
-        grip = Grip(grip.offset, (grip.angle[0], grip.angle[1], grip.angle[2] + yaw))
+        grip = grip.turned(trial_rng(seed, 2_000_000 + trial).uniform(-extra, extra))
     return grip
 
 

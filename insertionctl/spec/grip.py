@@ -24,6 +24,10 @@ class Grip:
     def plug_in_tcp(self) -> Pose:
         return plug_in_tcp(self.offset[2], self.offset[:2], self.angle)
 
+    def turned(self, yaw: float) -> "Grip":
+        """The same grip with the plug turned `yaw` (rad) further about its axis in the fingers."""
+        return Grip(self.offset, (self.angle[0], self.angle[1], self.angle[2] + yaw))
+
 
 def nominal_grip(spec: TaskSpec) -> Grip:
     g = spec.grasp
