@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+
+# pytest-xdist's workers share the cores. Torch's OpenMP threads spin while they wait, so two
+# workers each on every core stall each other; give each its share. Set before torch is
+# imported, and inherited by the CLI subprocesses the tests start.
+if os.environ.get("PYTEST_XDIST_WORKER_COUNT"):
+    _share = max(1, (os.cpu_count() or 1) // int(os.environ["PYTEST_XDIST_WORKER_COUNT"]))
+    os.environ.setdefault("OMP_NUM_THREADS", str(_share))
 
 # A valid single-hole task; tests replace one snippet to break exactly one rule.
 BASE = """\
@@ -79,7 +87,7 @@ def small_recipe(**train):
     from insertionctl.learn.recipe import load_recipe, resolve_recipe
 
     r = load_recipe(resolve_recipe("default"))
-    base = dict(image_size=SMALL_IMAGE, batch_size=32, steps=4, eval_every=2, threads=2)
+    base = dict(image_size=SMALL_IMAGE, batch_size=32, steps=4, eval_every=2, threads=0)
     return dataclasses.replace(r, train=dataclasses.replace(r.train, **{**base, **train}))
 
 

@@ -164,7 +164,7 @@ def test_report_merges_runs_and_rejects_other_folders(spec, tmp_path):
 # ------------------------------------------------------------------ the run pipeline
 TINY = """\
 name: tiny
-train: {image_size: 32, batch_size: 16, steps: 12, eval_every: 12, threads: 2}
+train: {image_size: 32, batch_size: 16, steps: 12, eval_every: 12, threads: 0}
 collect: {iterations: 6, unlabeled: 10, workers: 1, image_size: 32}
 eval: {policies: [default, oracle], trials: 2, record: 1}
 """

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import time
 from pathlib import Path
 
 import pytest
@@ -35,18 +36,22 @@ def cluster():
     ray.shutdown()
 
 
-def _kill_a_busy_worker() -> int | None:
-    """SIGKILL one Ray worker process that is running a job (its title is ray::Worker.run)."""
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
-        try:
-            title = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
-        except OSError:
-            continue
-        if title.startswith("ray::Worker.run"):
-            os.kill(int(pid), signal.SIGKILL)
-            return int(pid)
+def _kill_a_busy_worker(wait: float = 10.0) -> int | None:
+    """SIGKILL one Ray worker process that is running a job (its title is ray::Worker.run).
+    Looks again for up to `wait` s: a worker that just finished is idle until the next job."""
+    deadline = time.monotonic() + wait
+    while time.monotonic() < deadline:
+        for pid in os.listdir("/proc"):
+            if not pid.isdigit():
+                continue
+            try:
+                title = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+            except OSError:
+                continue
+            if title.startswith("ray::Worker.run"):
+                os.kill(int(pid), signal.SIGKILL)
+                return int(pid)
+        time.sleep(0.02)
     return None
 
 

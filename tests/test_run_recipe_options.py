@@ -16,7 +16,7 @@ from insertionctl.spec import load_task, resolve_task
 
 BASE = """\
 name: opts
-train: {image_size: 32, batch_size: 16, steps: 12, eval_every: 12, threads: 2}
+train: {image_size: 32, batch_size: 16, steps: 12, eval_every: 12, threads: 0}
 collect: {iterations: 6, unlabeled: 10, workers: 1, image_size: 32}
 """
 
@@ -48,7 +48,7 @@ def test_regrasp_without_carry_is_one_line_naming_the_field(tmp_path):
 
 def test_an_unreadable_init_is_refused_when_planning(tmp_path):
     path = tmp_path / "r.yaml"
-    path.write_text(BASE.replace("threads: 2}", f"threads: 2, init: {tmp_path / 'nothing' / 'checkpoint.pt'}}}"))
+    path.write_text(BASE.replace("threads: 0}", f"threads: 0, init: {tmp_path / 'nothing' / 'checkpoint.pt'}}}"))
     recipe = load_recipe(path)
     assert recipe.init == str(tmp_path / "nothing" / "checkpoint.pt")
     with pytest.raises(BadInput, match=r"recipe opts: train.init: .*nothing/checkpoint.pt: no such checkpoint file"):

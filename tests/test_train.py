@@ -202,8 +202,9 @@ def ac_2pin_dataset(tmp_path_factory) -> Path:
     return collect(load_task(resolve_task("ac_2pin")), out, settings).path
 
 
-def _xy_error(v: dict) -> float:
-    return v["delta"]["x"] + v["delta"]["y"]
+def _planar_error(v: dict) -> float:
+    """x + y (mm) + rz (deg): the errors a localization of +-5 mm and +-5 deg spreads alike."""
+    return v["delta"]["x"] + v["delta"]["y"] + v["delta"]["rz"]
 
 
 def test_fine_tuning_trains_the_pretrained_network_on_the_new_task(trained_square_peg, ac_2pin_dataset, tmp_path):
@@ -232,7 +233,7 @@ def test_fine_tuning_trains_the_pretrained_network_on_the_new_task(trained_squar
     assert len(moved) > 20
     after = result.validation
     print(f"held-out Delta on the new task, before / after: {before['delta']} / {after['delta']}")  # pytest -rP
-    assert _xy_error(after) < 0.6 * _xy_error(before), (before["delta"], after["delta"])
+    assert _planar_error(after) < 0.6 * _planar_error(before), (before["delta"], after["delta"])
     assert after["delta"]["rz"] < before["delta"]["rz"], (before["delta"], after["delta"])
     ck = load_checkpoint(tmp_path / "tuned")
     assert ck["step"] == steps and json.loads(ck["init"])["tasks"] == ["square_peg"]
@@ -313,15 +314,17 @@ def test_end_to_end_training_beats_the_mean_baseline(trained_square_peg):
     assert "mean baseline" in (out / "validation.md").read_text()
 
 
-def test_a_training_after_an_evaluation_gets_its_cores_back(dataset, tmp_path, restore_torch_threads):
+def test_a_training_after_an_evaluation_gets_its_cores_back(dataset, tmp_path, restore_torch_threads, monkeypatch):
     """`run` trains task after task (or seed after seed) in one process, and an evaluation
     between them leaves torch on one thread for batch-1 inference. A training with threads 0
     must get all of torch's start-up threads again, or it runs slower and sums in another order
     than the same training run alone, and its weights differ from that run's."""
-    from insertionctl.learn.threads import STARTUP_THREADS
+    from insertionctl.learn import threads
 
+    # the suite's workers start torch on one thread each; a machine's start-up count is more
+    monkeypatch.setattr(threads, "STARTUP_THREADS", 2)
     torch.set_num_threads(1)  # as policy.learned.LearnedModel leaves it
     Trainer(_recipe(threads=0), [dataset], tmp_path / "t")
-    assert torch.get_num_threads() == STARTUP_THREADS
+    assert torch.get_num_threads() == 2
     Trainer(_recipe(threads=1), [dataset], tmp_path / "u")
     assert torch.get_num_threads() == 1
