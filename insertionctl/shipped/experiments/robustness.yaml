@@ -3,7 +3,7 @@
 # `insertionctl experiment robustness` (results: docs/results/robustness.md).
 name: robustness
 description: >
-  Robustness of the Delta policy on square_peg. The network trained on plain data is
+  Robustness of the Delta and Relation policies on square_peg. The network trained on plain data is
   evaluated under lighting, obstacles, grasp angle and a moving board; for the first three,
   the same recipe also collects and trains with the condition in its data and is evaluated
   under it. 50 fresh-grasp trials per row.
@@ -14,7 +14,7 @@ tasks: [square_peg]
 recipe: default
 seeds: [0]
 edits:
-  eval: {policies: [delta], trials: 50, record: 2}
+  eval: {policies: [delta, relation], trials: 50, record: 2}
 arms:
   - {label: plain, conditions: [lighting, obstacles, grasp_yaw, board_motion]}
   # each evaluated under its own task file's condition, and without it: what the varied data cost
