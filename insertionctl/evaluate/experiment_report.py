@@ -26,9 +26,10 @@ class Row:
     policy: str
     summary: dict
     validation: dict | None
-    seconds: float  # the stages' own times, summed (collect, train and this run's evaluations)
+    build_seconds: float  # the network's own stage times, collect and train (shared by a folder's rows)
     samples: int | None = None  # samples the network trained on (labeled and not), None: not read
     condition: str = ""  # the experiment condition it was evaluated under ("" : the arm's own evaluation)
+    eval_seconds: float = 0.0  # this row's evaluation stage
 
 
 def _stages(folder: Path, pattern: str) -> list[dict]:
@@ -43,10 +44,13 @@ def _stages(folder: Path, pattern: str) -> list[dict]:
     return found
 
 
-def _stage_seconds(folder: Path) -> float:
-    stages = [d for p in ("collect/stage.json", "collect/*/stage.json", "train/stage.json", "eval/*/stage.json")
-              for d in _stages(folder, p)]
+def _seconds(stages: list[dict]) -> float:
     return sum(float(d.get("seconds", 0.0)) for d in stages if isinstance(d.get("seconds"), (int, float)))
+
+
+def _build_seconds(folder: Path) -> float:
+    return _seconds([d for p in ("collect/stage.json", "collect/*/stage.json", "train/stage.json")
+                     for d in _stages(folder, p)])
 
 
 def _samples(folder: Path) -> int | None:
@@ -61,9 +65,10 @@ def collect_rows(runs, missing: list | None = None) -> list[Row]:
     rows = []
     for arm, target, policies in runs:
         v = read_validation(target.folder)
-        seconds, samples = _stage_seconds(target.folder), _samples(target.folder)
+        build, samples = _build_seconds(target.folder), _samples(target.folder)
         for policy in policies:
-            f = RunLayout(target.folder).eval(policy) / "summary.json"
+            stage = RunLayout(target.folder).eval(policy)
+            f = stage / "summary.json"
             if missing is not None and not f.is_file():
                 missing.append(f"{target.folder} {policy}")
                 continue
@@ -73,7 +78,8 @@ def collect_rows(runs, missing: list | None = None) -> list[Row]:
                 raise BadInput(f"{f}: no evaluation summary ({type(e).__name__})") from None
             name, _, condition = policy.partition("@")
             rows.append(Row(target.spec.name, arm.arm, arm.value, target.recipe.train.seed, name, summary,
-                            None if v is None else task_validation(v, target.spec.name), seconds, samples, condition))
+                            None if v is None else task_validation(v, target.spec.name), build, samples, condition,
+                            _seconds(_stages(stage, "stage.json"))))
     return rows
 
 
@@ -91,7 +97,7 @@ def _minutes(seconds: float) -> str:
 def table(rows: list[Row], sweep_label: str) -> str:
     units = " / ".join(f"{a} ({AXIS_UNITS[a]})" for a in HELD_OUT_AXES)
     head = ["task", "arm", sweep_label, "samples", "seed", "policy", "evaluated under", "success", "95% CI", "mean time (s)",
-            "peak force mean (N)", f"held-out error, {units}", "stage time (min)"]
+            "peak force mean (N)", f"held-out error, {units}", "network time (min)", "evaluation time (s)"]
     unused = {"arm": not any(r.arm for r in rows), "evaluated under": not any(r.condition for r in rows)}
     keep = [i for i, h in enumerate(head) if h and not unused.get(h)]
     lines = ["| " + " | ".join(head[i] for i in keep) + " |", "|" + "---|" * len(keep)]
@@ -102,15 +108,16 @@ def table(rows: list[Row], sweep_label: str) -> str:
                  str(r.seed), r.policy, r.condition or "its own task",
                  f"{s['successes']}/{s['trials']}", f"{100 * _float(lo):.0f}-{100 * _float(hi):.0f}%",
                  num(s.get("time_mean_s")), num(s.get("peak_force_mean_n"), ".1f"), _held_out(r.validation),
-                 _minutes(r.seconds)]
+                 _minutes(r.build_seconds), f"{r.eval_seconds:.0f}"]
         lines.append("| " + " | ".join(cells[i] for i in keep) + " |")
     return "\n".join(lines) + "\n"
 
 
 def _wall(rows: list[Row]) -> float:
-    """Every arm's stage time once (a folder's rows share it)."""
-    per_folder = {(r.task, r.arm, repr(r.value), r.seed): r.seconds for r in rows}
-    return sum(per_folder.values())
+    """Every network's collect and train time once (a folder's rows share it), and every row's
+    evaluation."""
+    per_folder = {(r.task, r.arm, repr(r.value), r.seed): r.build_seconds for r in rows}
+    return sum(per_folder.values()) + sum(r.eval_seconds for r in rows)
 
 
 def markdown(exp, rows: list[Row], command: str, missing: list[str] = ()) -> str:
@@ -121,7 +128,8 @@ def markdown(exp, rows: list[Row], command: str, missing: list[str] = ()) -> str
         parts.append("**The paper:** " + " ".join(exp.paper.split()) + "\n")
     parts.append(table(rows, exp.sweep_label))
     parts.append(f"Stage time, summed over every arm: {_minutes(_wall(rows))} min (the stages' own times; a stage "
-                 "reused from an earlier run counts its first run). Held-out error: the Delta head's median absolute "
+                 "reused from an earlier run counts its first run). Network time: that row's collection and training, "
+                 "which the rows of one network share. Held-out error: the Delta head's median absolute "
                  "error on the network's validation iterations. Samples: what the collection recorded, the network's validation "
                  "iterations included.\n")
     if missing:
