@@ -4,8 +4,8 @@ name: unlabeled_data
 description: >
   Unlabeled data. 20 labeled collection iterations of ac_2pin, with and without 150 unlabeled
   samples, trained with the contrastive term (weight 1, the paper's: unlabeled samples reach
-  the network only through it), beside the default's training without the term; 50 Relation
-  and 50 Delta trials each.
+  the network only through it), beside the default's training without the term, and with
+  contrastive views that are not rotated; 50 Relation and 50 Delta trials each.
 paper: >
   With the 150 unlabeled samples, Relation goes from 20% to 100% and Delta from 70% to 100%.
 tasks: [ac_2pin]
@@ -18,6 +18,12 @@ arms:
   - {label: no_term, edits: {collect: {unlabeled: 0}}}
   - {label: term, edits: {collect: {unlabeled: 0}, train: {loss_weights: {contrastive: 1.0}}}}
   - {label: term_unlabeled, edits: {collect: {unlabeled: 150}, train: {loss_weights: {contrastive: 1.0}}}}
+  # views that keep the scene upright: a rotated view's embedding must match the upright one's,
+  # which teaches the trunk to ignore a turn, the very thing Delta must read
+  - label: term_unlabeled_upright
+    edits:
+      collect: {unlabeled: 150}
+      train: {loss_weights: {contrastive: 1.0}, augment: {contrastive_rotation_deg: 0}}
 small:
   trials: 5
   edits:
