@@ -25,8 +25,9 @@ from insertionctl.spec.registry import list_tasks
 YAWS = tuple(math.radians(a) for a in (0.0, 15.0, -15.0))
 
 
-def _with(spec, collection=None, evaluation=None):
-    c = spec.collection if collection is None else dataclasses.replace(spec.collection, grasp_yaws=collection)
+def _with(spec, collection=None, evaluation=None, centre="grasp"):
+    c = spec.collection if collection is None else dataclasses.replace(spec.collection, grasp_yaws=collection,
+                                                                       grasp_yaws_centre=centre)
     v = spec.evaluation if evaluation is None else dataclasses.replace(spec.evaluation, grasp_yaw=evaluation)
     return dataclasses.replace(spec, collection=c, evaluation=v)
 
@@ -40,6 +41,7 @@ def spec():
 def test_off_by_default_and_out_of_every_shipped_task_hash(path):
     d = spec_dict(load_task(path))
     assert "grasp_yaws" not in d["collection"] and "grasp_yaw" not in d["evaluation"]
+    assert "grasp_yaws_centre" not in d["collection"]
 
 
 def test_only_the_collection_yaws_are_part_of_the_scene(spec):
@@ -65,6 +67,35 @@ def test_each_iteration_turns_its_grasp_and_centres_its_draws_on_its_own_l_final
         for a, b in zip((plain.start, *plain.targets), (plan.start, *plan.targets)):
             assert np.allclose(correction(final, a), correction(own, b), atol=1e-9)
     assert plain.grip is None  # the plain task never turns its grasp
+
+
+def test_centred_on_the_nominal_grasp_the_draws_stay_where_a_trial_starts(spec):
+    """`grasp_yaws_centre: nominal`: the turned iteration moves through the plain iteration's
+    very poses, so its plug arrives turned by the grasp yaw, as in a trial with that grasp."""
+    final = FakeCell(spec).final_pose
+    turned = _with(spec, collection=YAWS, centre="nominal")
+    assert spec_hash(turned) != spec_hash(_with(spec, collection=YAWS))
+    for index in (1, 2):
+        plain, plan = labeled_plan(spec, final, 3, index), labeled_plan(turned, final, 3, index)
+        assert plan.grip.angle[2] == pytest.approx(nominal_grip(spec).angle[2] + YAWS[index])
+        for a, b in zip((plain.start, *plain.targets), (plan.start, *plan.targets)):
+            assert np.allclose(a.position, b.position) and np.allclose(a.rotation, b.rotation)
+
+
+def test_centred_on_the_nominal_grasp_the_labels_turn_the_grasp_back(spec):
+    from insertionctl.backend import SimConfig
+    from insertionctl.robot.camera_rig import CameraConfig
+    from insertionctl.sim.cell import SimCell
+
+    turned = _with(spec, collection=(math.radians(15),), centre="nominal")
+    rz = []
+    for task in (spec, turned):
+        with SimCell(task, SimConfig(cameras=CameraConfig(size=16))) as cell:
+            record = run_iteration(cell, labeled_plan(task, cell.final_pose, 0, 0))
+        assert not record.unstable and len(record.columns["label"]) > 5
+        rz.append(np.median(np.degrees(record.columns["label"][:, 5])))
+    # the same poses, labelled about a grasp turned 15 deg: every label turns 15 deg further back
+    assert rz[1] - rz[0] == pytest.approx(-15.0, abs=1.0), rz
 
 
 def test_trials_draw_an_extra_yaw_within_the_bound_from_their_own_stream(spec):
@@ -107,6 +138,8 @@ def test_the_simulated_oracle_inserts_a_plug_held_40_deg_round(spec):
     ("collection", "grasp_yaws_deg", "[0, 95]", "collection.grasp_yaws_deg[1]: must be <= 90 (got 95)"),
     ("collection", "grasp_yaws_deg", "[]", "collection.grasp_yaws_deg: "),
     ("evaluation", "grasp_yaw_deg", "0", "evaluation.grasp_yaw_deg: must be > 0 (got 0)"),
+    ("collection", "grasp_yaws_centre", "nominal", "collection.grasp_yaws_centre: needs collection.grasp_yaws_deg"),
+    ("collection", "grasp_yaws_centre", "hole", "collection.grasp_yaws_centre: "),
 ])
 def test_bad_grasp_yaws_are_one_line_naming_the_field(write_task, section, field, value, message):
     text = resolve_task("square_peg").read_text() + f"{section}:\n  {field}: {value}\n"

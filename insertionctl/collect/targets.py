@@ -15,7 +15,8 @@ for every sample, the fingers say as much about the correction as the plug does,
 network reading them is wrong by exactly the grasp error at test time. One grasp stays the
 default (docs/decisions/0010-one-grasp-per-collection.md). `collection.grasp_yaws` turns
 the grasp of iteration i by the (i mod n)-th yaw, and centres its draws on L_final for that
-grasp (the paper's grasp-angle data).
+grasp (the paper's grasp-angle data), or, with `grasp_yaws_centre: nominal`, on the nominal
+grasp's, as a trial with a turned grasp starts.
 
 One deviation, so that each iteration depends on its seed only (resumable, and identical for
 any number of workers): the robot does not arrive from the previous iteration's T_low but is
@@ -93,7 +94,9 @@ def grasp_yaw_of(spec: TaskSpec, index: int) -> float:
 def labeled_plan(spec: TaskSpec, final: Pose, seed: int, index: int) -> IterationPlan:
     rng = iteration_rng(seed, LABELED, index)
     yaw = grasp_yaw_of(spec, index)
-    if yaw:  # the targets spread about L_final for this grasp, so the plug explores the hole as at yaw 0
+    if yaw and spec.collection.grasp_yaws_centre == "grasp":
+        # the targets spread about L_final for this grasp, so the plug explores the hole as at yaw 0;
+        # "nominal" keeps them about the nominal grasp's, where a trial with this grasp starts
         final = final_pose_for(spec, final, nominal_grip(spec).turned(yaw))
     z0 = final.position[2]
     # draw order fixed: p_X^0, p_X^1, p_Theta^0, p_Theta^1, z1, then the start pose

@@ -365,6 +365,11 @@ def _check_obstacles_clear_of_the_start(evaluation, plug) -> Iterator[Finding]:
             f"(got {_num(o.keep_out_mm)})")
 
 
+def _check_grasp_yaws_centre(collection) -> Iterator[Finding]:
+    if collection.grasp_yaws_centre != "grasp" and collection.grasp_yaws_deg is None:  # it would change nothing
+        yield ("collection", "grasp_yaws_centre"), "needs collection.grasp_yaws_deg, the turned grasps it centres"
+
+
 def _check_board_still_with_a_lock(evaluation, socket) -> Iterator[Finding]:
     if evaluation.board_motion is not None and socket.lock is not None:  # the lock's joint is anchored to the world
         yield ("evaluation", "board_motion"), "cannot move a board with a lock (socket.lock); remove one of them"
@@ -565,6 +570,7 @@ _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("board", "socket"), _check_lock),
     (("socket", "steps"), _check_steps),
     (("collection",), _check_variations("collection")),
+    (("collection",), _check_grasp_yaws_centre),
     (("evaluation",), _check_variations("evaluation")),
     (("evaluation", "plug"), _check_obstacles_clear_of_the_start),
     (("evaluation", "socket"), _check_board_still_with_a_lock),
@@ -676,7 +682,8 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
         steps=steps,
         collection=task.Collection(mm(c.r0_mm), deg(c.theta0_deg), mm(c.z_max_mm), c.iterations, c.t_max_s, c.points_per_move, c.unlabeled,
                                    deg(c.tilt0_deg), c.regrasp, _lighting(c.lighting), _obstacles(c.obstacles),
-                                   None if c.grasp_yaws_deg is None else tuple(deg(a) for a in c.grasp_yaws_deg)),
+                                   None if c.grasp_yaws_deg is None else tuple(deg(a) for a in c.grasp_yaws_deg),
+                                   c.grasp_yaws_centre),
         execution=task.Execution(e.policy, mm(e.transition_radius_mm), e.lowering_rate, mm(e.z_final_mm), e.step_period_s,
                                  deg(e.turn_rate_deg_s), e.similarity, e.similarity_threshold, deg(e.turn_overshoot_deg),
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm)),

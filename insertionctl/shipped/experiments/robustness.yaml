@@ -21,6 +21,8 @@ arms:
   - {label: lighting_data, task: "bench/tasks/lighting_data/{task}.yaml", conditions: [nominal]}
   - {label: obstacles_data, task: "bench/tasks/obstacles_data/{task}.yaml", conditions: [nominal]}
   - {label: grasp_data, task: "bench/tasks/grasp_yaw_data/{task}.yaml", conditions: [nominal]}
+  # the same grasps with the targets where a turned-grasp trial starts, not about each grasp's own L_final
+  - {label: grasp_data_nominal, task: "bench/tasks/grasp_yaw_nominal_data/{task}.yaml", conditions: [nominal]}
 conditions:
   - {label: nominal, task: "{task}"}
   - {label: lighting, task: "bench/tasks/lighting/{task}.yaml"}
