@@ -98,7 +98,7 @@ def test_the_cli_refuses_a_task_or_arm_the_experiment_does_not_have(tmp_path):
     assert "--task: 'hdmi' is not a task of experiment sample_efficiency (ac_2pin, usb)" in result.output
     result = runner.invoke(app, ["experiment", "robustness", "--arm", "plain,dark", "--dry-run"])
     assert result.exit_code == 2
-    assert "--arm: 'dark' is not an arm of experiment robustness (plain, lighting_data, obstacles_data, grasp_data, grasp_data_nominal)" \
+    assert "--arm: 'dark' is not an arm of experiment robustness (plain, lighting_data, obstacles_data, grasp_data, grasp_data_nominal, grasp_data_wide)" \
         in result.output
     chosen = runner.invoke(app, ["experiment", "robustness", "--arm", "grasp_data", "--dry-run"])
     assert chosen.exit_code == 0 and chosen.output.count("plan: ") == 1 and "robustness:grasp_data" in chosen.output

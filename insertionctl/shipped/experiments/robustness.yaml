@@ -23,6 +23,8 @@ arms:
   - {label: grasp_data, task: "bench/tasks/grasp_yaw_data/{task}.yaml", conditions: [nominal]}
   # the same grasps with the targets where a turned-grasp trial starts, not about each grasp's own L_final
   - {label: grasp_data_nominal, task: "bench/tasks/grasp_yaw_nominal_data/{task}.yaml", conditions: [nominal]}
+  # as many iterations over twice the span of grasp yaws (0, +-15, +-30 deg)
+  - {label: grasp_data_wide, task: "bench/tasks/grasp_yaw_wide_data/{task}.yaml", conditions: [nominal]}
 conditions:
   - {label: nominal, task: "{task}"}
   - {label: lighting, task: "bench/tasks/lighting/{task}.yaml"}
