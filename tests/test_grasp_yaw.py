@@ -98,6 +98,18 @@ def test_centred_on_the_nominal_grasp_the_labels_turn_the_grasp_back(spec):
     assert rz[1] - rz[0] == pytest.approx(-15.0, abs=1.0), rz
 
 
+def test_grasp_yaw_data_centre_on_the_nominal_grasp_unless_told_and_old_keys_hold(write_task):
+    base = resolve_task("square_peg").read_text() + "collection:\n  grasp_yaws_deg: [0, 15, -15]\n"
+    default = load_task(write_task(base, "square_peg"))
+    nominal = load_task(write_task(base + "  grasp_yaws_centre: nominal\n", "square_peg"))
+    own = load_task(write_task(base + "  grasp_yaws_centre: grasp\n", "square_peg"))
+    assert default.collection.grasp_yaws_centre == "nominal"
+    assert spec_hash(default) == spec_hash(nominal) != spec_hash(own)
+    # "grasp" was the only behaviour before the field: data collected then keep their key
+    assert "grasp_yaws_centre" not in spec_dict(own)["collection"]
+    assert spec_dict(nominal)["collection"]["grasp_yaws_centre"] == "nominal"
+
+
 def test_trials_draw_an_extra_yaw_within_the_bound_from_their_own_stream(spec):
     bound = math.radians(45)
     plain_cell, cell = FakeCell(spec), FakeCell(_with(spec, evaluation=bound))
@@ -139,6 +151,7 @@ def test_the_simulated_oracle_inserts_a_plug_held_40_deg_round(spec):
     ("collection", "grasp_yaws_deg", "[]", "collection.grasp_yaws_deg: "),
     ("evaluation", "grasp_yaw_deg", "0", "evaluation.grasp_yaw_deg: must be > 0 (got 0)"),
     ("collection", "grasp_yaws_centre", "nominal", "collection.grasp_yaws_centre: needs collection.grasp_yaws_deg"),
+    ("collection", "grasp_yaws_centre", "grasp", "collection.grasp_yaws_centre: needs collection.grasp_yaws_deg"),
     ("collection", "grasp_yaws_centre", "hole", "collection.grasp_yaws_centre: "),
 ])
 def test_bad_grasp_yaws_are_one_line_naming_the_field(write_task, section, field, value, message):

@@ -42,6 +42,7 @@ def _full_lock_task() -> dict:
     doc["grasp"]["height_mm"] = 20.0
     doc["final_pose"] = {"position_mm": [490.0, -25.0, 100.0], "rpy_deg": [180.0, 0.0, 0.0]}
     doc["execution"]["engaged_depth_mm"] = 2.0
+    doc["collection"]["grasp_yaws_deg"] = [0.0, 15.0, -15.0]  # the written-out grasp_yaws_centre needs them
     return doc
 
 

@@ -14,9 +14,10 @@ labels are taken against L_final for that grasp (`Registration.final_pose_for`).
 for every sample, the fingers say as much about the correction as the plug does, and a
 network reading them is wrong by exactly the grasp error at test time. One grasp stays the
 default (docs/decisions/0010-one-grasp-per-collection.md). `collection.grasp_yaws` turns
-the grasp of iteration i by the (i mod n)-th yaw, and centres its draws on L_final for that
-grasp (the paper's grasp-angle data), or, with `grasp_yaws_centre: nominal`, on the nominal
-grasp's, as a trial with a turned grasp starts.
+the grasp of iteration i by the (i mod n)-th yaw and, by default (`grasp_yaws_centre:
+nominal`), keeps its draws about the nominal grasp's L_final, where a trial with a turned
+grasp starts; `grasp` centres them on L_final for the turned grasp instead
+(docs/decisions/0020-grasp-yaw-data-about-the-nominal-pose.md).
 
 One deviation, so that each iteration depends on its seed only (resumable, and identical for
 any number of workers): the robot does not arrive from the previous iteration's T_low but is

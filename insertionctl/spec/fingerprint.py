@@ -30,8 +30,9 @@ def spec_dict(spec: TaskSpec) -> dict:
         for name in ("lighting", "obstacles", "grasp_yaws", "grasp_yaw", "board_motion"):
             if d[section].get(name, 0) is None:
                 d[section].pop(name)
-    if d["collection"].get("grasp_yaws_centre") == "grasp":  # added later, at its old behaviour
-        d["collection"].pop("grasp_yaws_centre")
+    # added later: keys made before it (at "grasp", its first default) hold, and without grasp yaws it changes nothing
+    if "grasp_yaws" not in d["collection"] or d["collection"].get("grasp_yaws_centre") == "grasp":
+        d["collection"].pop("grasp_yaws_centre", None)
     for section, key in (("socket", "holes"), ("plug", "pins")):
         for item in d[section][key]:
             for name in _LATER_EMPTY[key]:

@@ -366,7 +366,7 @@ def _check_obstacles_clear_of_the_start(evaluation, plug) -> Iterator[Finding]:
 
 
 def _check_grasp_yaws_centre(collection) -> Iterator[Finding]:
-    if collection.grasp_yaws_centre != "grasp" and collection.grasp_yaws_deg is None:  # it would change nothing
+    if "grasp_yaws_centre" in collection.model_fields_set and collection.grasp_yaws_deg is None:  # changes nothing
         yield ("collection", "grasp_yaws_centre"), "needs collection.grasp_yaws_deg, the turned grasps it centres"
 
 

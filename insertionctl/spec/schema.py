@@ -384,11 +384,11 @@ class CollectionDoc(_Doc):
                           "the plug at the (i mod n)-th. Each iteration's labels are taken about L_final for its grasp, "
                           "and grasp_yaws_centre says where its targets are drawn. null: every iteration at the nominal grasp. Part of the scene: it changes the data.")
     grasp_yaws_centre: Literal["grasp", "nominal"] = Field(
-        "grasp", description="Where the targets of a turned-grasp iteration are drawn: grasp, about L_final for its own "
-                             "grasp (the plug explores the hole aligned, as at yaw 0); nominal, about L_final for the "
-                             "nominal grasp, as a trial with a turned grasp starts, so the plug arrives turned by the "
-                             "grasp yaw and the label turns it back. Labels are taken about the iteration's own grasp "
-                             "either way. Needs grasp_yaws_deg.")
+        "nominal", description="Where the targets of a turned-grasp iteration are drawn: nominal, about L_final for the "
+                               "nominal grasp, as a trial with a turned grasp starts, so the plug arrives turned by the "
+                               "grasp yaw and the label turns it back; grasp, about L_final for its own grasp (the plug "
+                               "explores the hole aligned, as at yaw 0). Labels are taken about the iteration's own "
+                               "grasp either way. Setting it needs grasp_yaws_deg.")
 
 
 class ExecutionDoc(_Doc):

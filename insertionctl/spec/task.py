@@ -230,7 +230,7 @@ class Collection:
     lighting: Lighting | None = None  # None: the cell's nominal light
     obstacles: Obstacles | None = None  # None: a bare board
     grasp_yaws: tuple[float, ...] | None = None  # labeled iteration i at the nominal yaw + [i mod n] (rad); None: nominal
-    grasp_yaws_centre: Literal["grasp", "nominal"] = "grasp"  # targets about L_final for that grasp, or the nominal one
+    grasp_yaws_centre: Literal["grasp", "nominal"] = "nominal"  # targets about the nominal L_final, or that grasp's
 
 
 @dataclass(frozen=True)

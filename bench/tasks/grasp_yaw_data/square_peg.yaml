@@ -31,9 +31,11 @@ plug:
   mass_kg: 0.03
 
 # The matching data of the grasp-angle study, as the paper collects it: 100 labeled
-# iterations at each of the grasp yaws 0, +15 and -15 deg, tested within +-45 deg.
+# iterations at each of the grasp yaws 0, +15 and -15 deg, tested within +-45 deg. Each turned
+# iteration's targets are drawn about its own grasp's L_final, not the default's nominal one.
 collection:
   iterations: 300
   grasp_yaws_deg: [0, 15, -15]
+  grasp_yaws_centre: grasp
 evaluation:
   grasp_yaw_deg: 45
