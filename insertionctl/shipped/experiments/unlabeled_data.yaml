@@ -2,13 +2,14 @@
 # success when labels are few? `insertionctl experiment unlabeled_data`.
 name: unlabeled_data
 description: >
-  Unlabeled data. 20 labeled collection iterations of ac_2pin, with and without 150 unlabeled
+  Unlabeled data. 20 labeled collection iterations of ac_2pin and usb, with and without 150 unlabeled
   samples, trained with the contrastive term (weight 1, the paper's: unlabeled samples reach
   the network only through it), beside the default's training without the term, and with
   contrastive views that are not rotated; 50 Relation and 50 Delta trials each.
 paper: >
   With the 150 unlabeled samples, Relation goes from 20% to 100% and Delta from 70% to 100%.
-tasks: [ac_2pin]
+# usb too: in this simulation 20 labeled iterations already insert ac_2pin 50/50 without the term
+tasks: [ac_2pin, usb]
 recipe: default
 seeds: [0]
 edits:
