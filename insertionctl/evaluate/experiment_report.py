@@ -186,7 +186,9 @@ def plot(exp, rows: list[Row], out: Path) -> Path:
             a3.set_xticks(ticks, [str(v) for v in ticks])
         a3.set_xlabel(exp.sweep_label)
     else:
-        names = ["\n".join(p for p in c if p) or "base" for c in categories]
+        # a long arm name breaks at its first underscore, so neighbouring ticks do not run together
+        names = ["\n".join(p if len(p) <= 12 else p.replace("_", "_\n", 1) for p in c if p) or "base"
+                 for c in categories]
         a3.set_xticks(np.arange(len(categories)) + width * (len(series) - 1) / 2, names, fontsize=8)
     a1.set_ylabel("success (%)")
     a1.set_ylim(0, 105)
