@@ -14,7 +14,6 @@ matters: a network that reads the plug on one side of the nominal grasp may not 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -27,17 +26,17 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from insertionctl.evaluate.trials import read_trials  # noqa: E402
 from insertionctl.files import write_atomic  # noqa: E402
 from insertionctl.spec import load_task, resolve_task  # noqa: E402
 from insertionctl.spec.grip import nominal_grip  # noqa: E402
 
 
-def read_trials(folder: Path) -> list[dict]:
-    f = folder / "trials.jsonl"
-    try:
-        return [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
-    except (OSError, ValueError) as e:
-        raise SystemExit(f"{f}: cannot read the trials ({type(e).__name__})") from None
+def trials_of(folder: Path) -> list[dict]:
+    rows = read_trials(folder / "trials.jsonl")
+    if not rows:
+        raise SystemExit(f"{folder / 'trials.jsonl'}: no trials there")
+    return rows
 
 
 def binned(trials: list[dict], nominal_yaw: float, edges: list[float]) -> list[tuple[int, int]]:
@@ -75,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     heads = [f"{a:g} to {b:g}" for a, b in zip(edges, edges[1:])]
     rows = []
     for folder in args.folders:
-        trials = read_trials(folder)
+        trials = trials_of(folder)
         failed = [abs(t["yaw_error_deg"]) for t in trials if not t["success"] and t.get("yaw_error_deg") is not None]
         cells = [f"{s}/{n}" if n else "-" for s, n in binned(trials, nominal, edges)]
         total = f"{sum(bool(t['success']) for t in trials)}/{len(trials)}"

@@ -382,7 +382,8 @@ class CollectionDoc(_Doc):
     grasp_yaws_deg: Annotated[list[GraspYaw], Field(min_length=1, max_length=16)] | None = Field(
         None, description="Grasp yaws of the labeled iterations, added to grasp.angle_deg and cycled: iteration i holds "
                           "the plug at the (i mod n)-th. Each iteration's labels are taken about L_final for its grasp, "
-                          "and grasp_yaws_centre says where its targets are drawn. null: every iteration at the nominal grasp. Part of the scene: it changes the data.")
+                          "and grasp_yaws_centre says where its targets are drawn. null: every iteration at the "
+                          "nominal grasp. Part of the scene: it changes the data.")
     grasp_yaws_centre: Literal["grasp", "nominal"] = Field(
         "nominal", description="Where the targets of a turned-grasp iteration are drawn: nominal, about L_final for the "
                                "nominal grasp, as a trial with a turned grasp starts, so the plug arrives turned by the "

@@ -8,7 +8,7 @@ description: >
   contrastive views that are not rotated; 50 Relation and 50 Delta trials each.
 paper: >
   With the 150 unlabeled samples, Relation goes from 20% to 100% and Delta from 70% to 100%.
-# usb too: in this simulation 20 labeled iterations already insert ac_2pin 50/50 without the term
+# usb beside the paper's outlet: a tighter fit, where labels might be scarcer for the same iterations
 tasks: [ac_2pin, usb]
 recipe: default
 seeds: [0]
