@@ -1,7 +1,8 @@
 """A board that moves during the trial (the paper's moving-board experiment): off by default and
 out of every hash, one move per trial from its own stream within its bounds, eased and undone
-after the trial, refused with a lock; in the simulator the socket, its judge and its picture
-move while L_final stays, and the oracle, which sees the socket, still inserts."""
+after the trial, refused with a lock; in the simulator the socket, its judge, its picture and
+the obstacles on the board move while L_final stays, and the oracle, which sees the socket,
+still inserts."""
 
 from __future__ import annotations
 
@@ -112,3 +113,31 @@ def test_in_the_simulator_the_socket_and_its_picture_move_but_l_final_does_not(s
         rows = run_trials(cell, build_policy("oracle", cell), 2, 0, None)
     assert all(r["success"] for r in rows), [r.get("error") for r in rows]
     assert all(abs(r["board_move"][0]) > 0 for r in rows)
+
+
+def test_obstacles_on_the_board_ride_with_it(spec):
+    import pybullet as pb
+
+    from insertionctl.backend import SimConfig
+    from insertionctl.robot.camera_rig import CameraConfig
+    from insertionctl.sim.cell import SimCell
+    from insertionctl.spec.obstacles import Obstacle
+
+    def centres(cell):
+        return [np.add(*pb.getAABB(body, physicsClientId=client)) / 2 for client, body, _ in cell._obstacle_bodies]
+
+    box = Obstacle((0.025, 0.0), 0.3, (0.012, 0.010, 0.020), (1.0, 0.0, 0.0, 1.0))
+    with SimCell(spec, SimConfig(cameras=CameraConfig(size=48))) as cell:
+        cell.set_obstacles([box])
+        home = centres(cell)
+        assert len(home) == 2  # one in the physics, one in the camera client
+        shift = board_offset(BoardMove(0.0, 1.0, (0.004, -0.002), 0.0), cell.inserted_plug.position, 1.0)
+        cell.move_board(shift)
+        for before, after in zip(home, centres(cell)):
+            assert after - before == pytest.approx([0.004, -0.002, 0.0], abs=1e-4)
+        cell.set_obstacles([box])  # a box put down on the moved board lands where the others went
+        for before, after in zip(home, centres(cell)):
+            assert after - before == pytest.approx([0.004, -0.002, 0.0], abs=1e-4)
+        cell.move_board(None)
+        for before, after in zip(home, centres(cell)):
+            assert after == pytest.approx(before, abs=1e-6)

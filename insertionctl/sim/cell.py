@@ -76,9 +76,10 @@ class SimCell:
             self.renderer = StereoRenderer(self.cfg.cameras)
             self.render_bodies = build_scene(self.renderer.client, spec, self.inserted_plug, physics=False)
             self._render_fingers = self._build_render_fingers()
-        self._obstacle_bodies: list[tuple[int, int]] = []
+        self._obstacle_bodies: list[tuple[int, int, Pose]] = []  # (client, body, pose on the unmoved board)
         self._inserted_home = self.inserted_plug
         self._board_home: list | None = None  # (client, body, pose) of the board's bodies before any move
+        self._board_offset = Pose.identity()
         self._steps = 0
         self._q = HOME_Q.copy()
         self._dq = np.zeros(6)
@@ -242,8 +243,8 @@ class SimCell:
     # ---------------------------------------------------------------- scene variations
     def move_board(self, offset: Pose | None) -> None:
         """Displace the board and its socket by `offset` (world frame) from where the task puts
-        them; None: back there. In the physics and the camera client; the judge follows the
-        socket, L_final (the robot's registration) does not."""
+        them; None: back there. In the physics and the camera client; the judge and the obstacles
+        on the board follow the socket, L_final (the robot's registration) does not."""
         from insertionctl.sim.bodies import body_pose
 
         if self._board_home is None:
@@ -251,20 +252,21 @@ class SimCell:
                 ([(self.renderer.client, self.render_bodies.board)] if self.renderer is not None else [])
             self._board_home = [(c, b, body_pose(c, b)) for c, bodies in clients for b in bodies]
         m = offset or Pose.identity()
-        for client, body, home in self._board_home:
+        self._board_offset = m
+        for client, body, home in self._board_home + self._obstacle_bodies:
             set_body_pose(client, body, m @ home)
         self.inserted_plug = m @ self._inserted_home
         self.judge.inserted_plug = self.inserted_plug
 
     def set_obstacles(self, obstacles) -> None:
         """Replace the distractor boxes on the board by `obstacles` (spec.obstacles.Obstacle;
-        empty: none), in the physics and the camera client."""
+        empty: none), in the physics and the camera client, on the board where it is now."""
         from insertionctl.geometry.primitives import Box
         from insertionctl.sim.bodies import create_body
         from insertionctl.sim.scene import MOVING_GROUP, STATIC_GROUP
         from insertionctl.spec.frames import board_in_world
 
-        for client, body in self._obstacle_bodies:
+        for client, body, _ in self._obstacle_bodies:
             pb.removeBody(body, physicsClientId=client)
         self._obstacle_bodies = []
         board = board_in_world(self.spec.board)
@@ -273,10 +275,11 @@ class SimCell:
             part = [Box((o.size[0] / 2, o.size[1] / 2, o.size[2] / 2), (0.0, 0.0, 0.0), 0.0)]
             pose = board @ Pose.from_xyz_rpy((o.center[0], o.center[1], o.size[2] / 2), (0.0, 0.0, o.yaw))
             for client, physics in clients:
-                body = create_body(client, part, pose, list(o.rgba), collision=physics, friction=self.spec.board.friction)
+                body = create_body(client, part, self._board_offset @ pose, list(o.rgba), collision=physics,
+                                   friction=self.spec.board.friction)
                 if physics:  # like the board: it meets the arm and the plug, not the board
                     pb.setCollisionFilterGroupMask(body, -1, STATIC_GROUP, MOVING_GROUP, physicsClientId=client)
-                self._obstacle_bodies.append((client, body))
+                self._obstacle_bodies.append((client, body, pose))
 
     def set_lighting(self, light: Light | None) -> None:
         """Render the wrist views under `light` from now on (None: the nominal light)."""
