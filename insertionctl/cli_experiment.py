@@ -19,6 +19,7 @@ def experiment(
     task: str = typer.Option(None, "--task", help="Only these of the experiment's tasks, e.g. ac_2pin (a,b for "
                                                   "several)."),
     arm_names: str = typer.Option(None, "--arm", help="Only these of the experiment's named arms (a,b for several)."),
+    values: str = typer.Option(None, "--values", help="Only these of the sweep's values, e.g. 20 (a,b for several)."),
     seeds: str = typer.Option(None, "--seeds", help="Training seeds, e.g. 0,1 (default: the experiment's)."),
     out_dir: Path = typer.Option(None, "--out", help="Folder of the arms' runs (default runs/experiments/NAME, "
                                                      "NAME-small with --small)."),
@@ -70,6 +71,14 @@ def experiment(
     unknown = [a for a in arms if a not in named]
     if unknown:
         bad(f"--arm: {unknown[0]!r} is not an arm of experiment {exp.name} ({', '.join(named) or 'it has no named arms'})")
+    swept = list(dict.fromkeys(a.value for a in exp.arms if a.value is not None))
+    picked = [v for v in (values or "").split(",") if v]
+    if picked and not swept:
+        bad(f"--values: experiment {exp.name} sweeps no field")
+    unknown = [v for v in picked if not any(_same_value(v, s) for s in swept)]
+    if unknown:
+        bad(f"--values: {unknown[0]!r} is not a value of experiment {exp.name}'s {exp.sweep_field} "
+            f"({', '.join(map(str, swept))})")
     specs: dict = {}
 
     def load(task_path: str):
@@ -80,7 +89,8 @@ def experiment(
     runs, plans = [], []
     try:
         for arm in exp.arms:
-            if (chosen and arm.base_task not in chosen) or (arms and arm.arm not in arms):
+            if (chosen and arm.base_task not in chosen) or (arms and arm.arm not in arms) or \
+                    (picked and not any(_same_value(v, arm.value) for v in picked)):
                 continue
             spec = load(arm.task)
             conditions = tuple((label, load(path)) for label, path in arm.conditions)
@@ -98,7 +108,7 @@ def experiment(
     if dry_run:
         return
     folder = report_dir or (exp.arms[0].folder.parent if exp.arms else Path("."))
-    given = (("--task", task), ("--arm", arm_names), ("--seeds", seeds), ("--out", out_dir), ("--report", report_dir))
+    given = (("--task", task), ("--arm", arm_names), ("--values", values), ("--seeds", seeds), ("--out", out_dir), ("--report", report_dir))
     command = ["insertionctl", "experiment", name] + (["--small"] if small else []) + \
         [part for flag, value in given if value is not None for part in (flag, str(value))]
     missing: list[str] | None = [] if report_only else None
@@ -112,3 +122,13 @@ def experiment(
                                       missing or ())
     out.print(experiment_report.table(rows, exp.sweep_label).rstrip())
     err.print("wrote " + ", ".join(map(str, written)))
+
+
+def _same_value(typed: str, value) -> bool:
+    """Whether a value typed on the command line is the sweep's `value` (20 is 20.0)."""
+    if typed == str(value):
+        return True
+    try:
+        return float(typed) == float(value)
+    except (TypeError, ValueError):
+        return False

@@ -92,7 +92,7 @@ def test_a_bad_edit_is_one_line_at_the_line_that_made_it(tmp_path, snippet, need
     assert result.exit_code == 2 and reason in result.output
 
 
-def test_the_cli_refuses_a_task_or_arm_the_experiment_does_not_have(tmp_path):
+def test_the_cli_refuses_a_task_arm_or_value_the_experiment_does_not_have(tmp_path):
     result = runner.invoke(app, ["experiment", "sample_efficiency", "--task", "hdmi", "--dry-run"])
     assert result.exit_code == 2
     assert "--task: 'hdmi' is not a task of experiment sample_efficiency (ac_2pin, usb)" in result.output
@@ -102,6 +102,16 @@ def test_the_cli_refuses_a_task_or_arm_the_experiment_does_not_have(tmp_path):
         in result.output
     chosen = runner.invoke(app, ["experiment", "robustness", "--arm", "grasp_data", "--dry-run"])
     assert chosen.exit_code == 0 and chosen.output.count("plan: ") == 1 and "robustness:grasp_data" in chosen.output
+    result = runner.invoke(app, ["experiment", "sample_efficiency", "--values", "20,35", "--dry-run"])
+    assert result.exit_code == 2
+    assert "--values: '35' is not a value of experiment sample_efficiency's collect.iterations (10, 15, 20, 25, 30, " \
+        "50, 100, 200)" in result.output
+    result = runner.invoke(app, ["experiment", "robustness", "--values", "20", "--dry-run"])
+    assert result.exit_code == 2 and "--values: experiment robustness sweeps no field" in result.output
+    chosen = runner.invoke(app, ["experiment", "contrastive", "--task", "usb", "--values", "20.0", "--dry-run"])
+    assert chosen.exit_code == 0 and chosen.output.count("plan: ") == 2
+    assert "without_iterations-20" in chosen.output and "with_iterations-20" in chosen.output
+    assert "iterations-150" not in chosen.output
 
 
 SMALL = ["experiment", "sample_efficiency", "--small", "--task", "ac_2pin", "--out", "runs/se", "--report", "rep"]
