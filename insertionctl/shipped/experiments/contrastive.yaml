@@ -1,5 +1,6 @@
 # The paper's study of the contrastive term: with and without it, at little and at full data,
-# on a power plug, a tight connector and a thread. `insertionctl experiment contrastive`.
+# on a power plug, a tight connector and a thread. `insertionctl experiment contrastive`
+# (results: docs/results/contrastive.md).
 name: contrastive
 description: >
   The contrastive term. The default recipe with the term off (the default) and on (weight 1),
