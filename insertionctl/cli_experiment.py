@@ -62,17 +62,17 @@ def experiment(
     except ExperimentError as e:
         fail(e)
     seed_list = cli._parse_seeds(seeds) or list(exp.seeds)
-    chosen = [t for t in (task or "").split(",") if t]
+    chosen = _listed(task)
     unknown = [t for t in chosen if t not in exp.tasks]
     if unknown:
         bad(f"--task: {unknown[0]!r} is not a task of experiment {exp.name} ({', '.join(exp.tasks)})")
-    arms = [a for a in (arm_names or "").split(",") if a]
+    arms = _listed(arm_names)
     named = list(dict.fromkeys(a.arm for a in exp.arms if a.arm))
     unknown = [a for a in arms if a not in named]
     if unknown:
         bad(f"--arm: {unknown[0]!r} is not an arm of experiment {exp.name} ({', '.join(named) or 'it has no named arms'})")
     swept = list(dict.fromkeys(a.value for a in exp.arms if a.value is not None))
-    picked = [v for v in (values or "").split(",") if v]
+    picked = _listed(values)
     if picked and not swept:
         bad(f"--values: experiment {exp.name} sweeps no field")
     unknown = [v for v in picked if not any(_same_value(v, s) for s in swept)]
@@ -108,7 +108,8 @@ def experiment(
     if dry_run:
         return
     folder = report_dir or (exp.arms[0].folder.parent if exp.arms else Path("."))
-    given = (("--task", task), ("--arm", arm_names), ("--values", values), ("--seeds", seeds), ("--out", out_dir), ("--report", report_dir))
+    given = (("--task", task), ("--arm", arm_names), ("--values", values), ("--seeds", seeds), ("--out", out_dir),
+             ("--report", report_dir))
     command = ["insertionctl", "experiment", name] + (["--small"] if small else []) + \
         [part for flag, value in given if value is not None for part in (flag, str(value))]
     missing: list[str] | None = [] if report_only else None
@@ -122,6 +123,11 @@ def experiment(
                                       missing or ())
     out.print(experiment_report.table(rows, exp.sweep_label).rstrip())
     err.print("wrote " + ", ".join(map(str, written)))
+
+
+def _listed(text: str | None) -> list[str]:
+    """The names of an a,b option (none when it is not given)."""
+    return [part for part in (text or "").split(",") if part]
 
 
 def _same_value(typed: str, value) -> bool:
