@@ -37,7 +37,8 @@ def experiment(
     cache and resume, then one Markdown page and one figure from the arms' results."""
     from insertionctl import cli
     from insertionctl.evaluate import experiment_report
-    from insertionctl.experiment import ExperimentError, list_experiments, load_experiment, resolve_experiment
+    from insertionctl.experiment import (ExperimentError, list_experiments, load_experiment, resolve_experiment,
+                                         stray_folders)
     from insertionctl.files import BadInput, check_out_folder
     from insertionctl.pipeline import STAGE_KINDS, plan, run_targets
     from insertionctl.spec import SpecError
@@ -119,8 +120,12 @@ def experiment(
         bad(str(e))
     if not rows:
         bad(f"experiment {exp.name}: no evaluation has been made yet (run it without --report-only)")
+    strays = stray_folders(exp)
+    for f in strays:
+        err.print(f"warning: {f}: holds runs, but no arm of {exp.source.name} is named {f.name!r} (renamed or "
+                  "removed?): not in the report")
     written = experiment_report.write(exp, rows, folder, shlex.join(command) + (" --report-only" if report_only else ""),
-                                      missing or ())
+                                      missing or (), strays)
     out.print(experiment_report.table(rows, exp.sweep_label).rstrip())
     err.print("wrote " + ", ".join(map(str, written)))
 

@@ -140,6 +140,18 @@ class Experiment:
     small: bool
 
 
+def stray_folders(exp: Experiment) -> list[Path]:
+    """Folders beside the arms' that hold runs but that no arm of `exp` names: what an arm left
+    behind when it was renamed or removed, whose results the report no longer shows."""
+    labels = {a.folder for a in exp.arms}
+    out = []
+    for parent in sorted({a.folder.parent for a in exp.arms}):
+        if parent.is_dir():
+            out += [f for f in sorted(parent.iterdir())
+                    if f.is_dir() and f not in labels and any(f.glob("*/seed*/*/stage*.json"))]
+    return out
+
+
 def resolve_experiment(name_or_path: str | Path) -> Path:
     return document.resolve_file(name_or_path, "experiment", "experiments", EXPERIMENTS_DIR, ExperimentError)
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 from pathlib import Path
 
 import pytest
@@ -171,6 +172,24 @@ def test_report_only_runs_nothing_and_names_what_is_missing(small_run, monkeypat
                                 "--report", "none", "--report-only"])
     assert empty.exit_code == 2 and "no evaluation has been made yet" in empty.output
     assert not (root / "none").exists()
+
+
+def test_the_report_names_runs_that_no_arm_labels_any_more(small_run, monkeypatch):
+    root, _ = small_run
+    monkeypatch.chdir(root)
+    shutil.copytree(root / "runs/se", root / "runs/renamed")
+    (root / "runs/renamed/iterations-20").rename(root / "runs/renamed/iterations-12")  # as if 12 had been swept
+    (root / "runs/renamed/notes").mkdir()  # a folder without runs is not an arm's
+    result = runner.invoke(app, ["experiment", "sample_efficiency", "--small", "--task", "ac_2pin", "--out",
+                                 "runs/renamed", "--report-only"])
+    assert result.exit_code == 0, result.output
+    assert "warning: runs/renamed/iterations-12: holds runs, but no arm of sample_efficiency.yaml is named " \
+        "'iterations-12'" in " ".join(result.output.split())
+    page = (root / "runs/renamed/sample_efficiency.md").read_text()
+    assert "Not reported: `runs/renamed/iterations-12` hold runs of no arm of sample_efficiency.yaml" in page
+    assert "notes" not in page
+    rows = [line for line in page.splitlines() if line.startswith("| ac_2pin |")]
+    assert [r.split(" | ")[1] for r in rows] == ["10"]
 
 
 def test_conditions_evaluate_the_same_network_under_other_task_files(small_run, monkeypatch):

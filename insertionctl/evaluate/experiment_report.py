@@ -120,7 +120,7 @@ def _wall(rows: list[Row]) -> float:
     return sum(per_folder.values()) + sum(r.eval_seconds for r in rows)
 
 
-def markdown(exp, rows: list[Row], command: str, missing: list[str] = ()) -> str:
+def markdown(exp, rows: list[Row], command: str, missing: list[str] = (), strays: list[Path] = ()) -> str:
     parts = [f"# Experiment: {exp.name}{' (small version)' if exp.small else ''}\n", "```\n" + command + "\n```\n"]
     if exp.description:
         parts.append(" ".join(exp.description.split()) + "\n")
@@ -134,6 +134,9 @@ def markdown(exp, rows: list[Row], command: str, missing: list[str] = ()) -> str
                  "iterations included.\n")
     if missing:
         parts.append("Not run yet: " + ", ".join(f"`{m}`" for m in missing) + ".\n")
+    if strays:
+        parts.append("Not reported: " + ", ".join(f"`{f}`" for f in strays) + f" hold runs of no arm of {exp.source.name} "
+                     "(an arm renamed or removed?).\n")
     return "\n".join(parts)
 
 
@@ -203,7 +206,8 @@ def plot(exp, rows: list[Row], out: Path) -> Path:
     return write_figure(out, fig)
 
 
-def write(exp, rows: list[Row], folder: Path, command: str, missing: list[str] = ()) -> list[Path]:
+def write(exp, rows: list[Row], folder: Path, command: str, missing: list[str] = (),
+          strays: list[Path] = ()) -> list[Path]:
     page = folder / f"{exp.name}.md"
-    write_atomic(page, markdown(exp, rows, command, missing).encode())
+    write_atomic(page, markdown(exp, rows, command, missing, strays).encode())
     return [page, plot(exp, rows, folder / f"{exp.name}.png")]
