@@ -13,6 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 from insertionctl.cli import app
+from insertionctl.evaluate.report import num
 from insertionctl.experiment import ExperimentError, list_experiments, load_experiment, resolve_experiment
 from insertionctl.learn.recipe import load_recipe, resolve_recipe
 from insertionctl.spec import resolve_task
@@ -152,6 +153,9 @@ def test_the_small_version_runs_every_arm_caches_and_writes_its_page(small_run, 
         row = rows[[10, 20].index(value)]
         assert row.startswith(f"| ac_2pin | {value} | {collected['samples']} | 0 | delta |")
         assert f"| {validation['delta']['x']:.2f} / {validation['delta']['y']:.2f} / " in row
+        summary = json.loads((seed0 / "eval" / "delta" / "summary.json").read_text())
+        assert f"| {num(summary['time_mean_s'])} | {num(summary['time_median_s'])} | " \
+            f"{num(summary['peak_force_mean_n'], '.1f')} |" in row
     second = runner.invoke(app, SMALL)
     assert second.exit_code == 0, second.output
     assert second.output.count("collect reused") == 2 and " ran " not in second.output

@@ -96,8 +96,10 @@ def _minutes(seconds: float) -> str:
 
 def table(rows: list[Row], sweep_label: str) -> str:
     units = " / ".join(f"{a} ({AXIS_UNITS[a]})" for a in HELD_OUT_AXES)
+    # the median beside the mean: a trial or two that sit long on the face move a 50-trial mean
     head = ["task", "arm", sweep_label, "samples", "seed", "policy", "evaluated under", "success", "95% CI", "mean time (s)",
-            "peak force mean (N)", f"held-out error, {units}", "network time (min)", "evaluation time (s)"]
+            "median time (s)", "peak force mean (N)", f"held-out error, {units}", "network time (min)",
+            "evaluation time (s)"]
     unused = {"arm": not any(r.arm for r in rows), "evaluated under": not any(r.condition for r in rows)}
     keep = [i for i, h in enumerate(head) if h and not unused.get(h)]
     lines = ["| " + " | ".join(head[i] for i in keep) + " |", "|" + "---|" * len(keep)]
@@ -107,7 +109,8 @@ def table(rows: list[Row], sweep_label: str) -> str:
         cells = [r.task, r.arm, "" if r.value is None else str(r.value), "-" if r.samples is None else str(r.samples),
                  str(r.seed), r.policy, r.condition or "its own task",
                  f"{s['successes']}/{s['trials']}", f"{100 * _float(lo):.0f}-{100 * _float(hi):.0f}%",
-                 num(s.get("time_mean_s")), num(s.get("peak_force_mean_n"), ".1f"), _held_out(r.validation),
+                 num(s.get("time_mean_s")), num(s.get("time_median_s")), num(s.get("peak_force_mean_n"), ".1f"),
+                 _held_out(r.validation),
                  _minutes(r.build_seconds), f"{r.eval_seconds:.0f}"]
         lines.append("| " + " | ".join(cells[i] for i in keep) + " |")
     return "\n".join(lines) + "\n"
