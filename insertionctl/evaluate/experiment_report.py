@@ -167,24 +167,28 @@ def plot(exp, rows: list[Row], out: Path) -> Path:
         key = (r.task, r.arm, r.policy, under(r), f"seed {r.seed}") if numeric else (r.task, r.policy, f"seed {r.seed}")
         series.setdefault(key, []).append(r)
     categories = list(dict.fromkeys((r.arm, "" if r.value is None else str(r.value), under(r)) for r in rows))
-    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(max(7, 1.1 * len(categories)), 8), sharex=True)
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(max(7, 1.1 * len(categories)) + 3, 8), sharex=True)
     width = 0.8 / max(1, len(series))
+    # more series than the ten default colours would repeat a colour, so take twenty
+    colors = plt.cm.tab20.colors if len(series) > 10 else plt.cm.tab10.colors
     for j, (key, rs) in enumerate(series.items()):
         label = " ".join(k for k in key if k)
+        color = colors[j % len(colors)]
+        line = dict(marker="o", color=color, linestyle="--" if "relation" in key else "-", label=label)
         rate = [100 * r.summary["success_rate"] for r in rs]
         bars = np.array([success_error_bars(r.summary) for r in rs]).T
         times = [_float(r.summary.get("time_mean_s")) for r in rs]
         forces = [_float(r.summary.get("peak_force_mean_n")) for r in rs]
         if numeric:
             x = [float(r.value) for r in rs]
-            a1.errorbar(x, rate, yerr=bars, marker="o", capsize=3, label=label)
-            a2.plot(x, times, marker="o", label=label)
-            a3.plot(x, forces, marker="o", label=label)
+            a1.errorbar(x, rate, yerr=bars, capsize=3, **line)
+            a2.plot(x, times, **line)
+            a3.plot(x, forces, **line)
         else:
             x = np.array([categories.index((r.arm, "" if r.value is None else str(r.value), under(r))) for r in rs])
-            a1.bar(x + j * width, rate, width, yerr=bars, capsize=3, label=label)
-            a2.bar(x + j * width, times, width, label=label)
-            a3.bar(x + j * width, forces, width, label=label)
+            a1.bar(x + j * width, rate, width, yerr=bars, capsize=3, color=color, label=label)
+            a2.bar(x + j * width, times, width, color=color, label=label)
+            a3.bar(x + j * width, forces, width, color=color, label=label)
     if numeric:
         if max(values) >= 8 * max(min(values), 1e-12):
             a3.set_xscale("log")
@@ -198,7 +202,8 @@ def plot(exp, rows: list[Row], out: Path) -> Path:
         a3.set_xticks(np.arange(len(categories)) + width * (len(series) - 1) / 2, names, fontsize=8)
     a1.set_ylabel("success (%)")
     a1.set_ylim(0, 105)
-    a1.legend(fontsize=8, loc="lower right")
+    # beside the plot: inside, it hides bars or the points near 100%
+    a1.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     a2.set_ylabel("mean time of successes (s)")
     a3.set_ylabel("mean peak force (N)")
     for a in (a1, a2, a3):
