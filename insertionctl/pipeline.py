@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from insertionctl.code_version import code_version
 from insertionctl.executor import Executor
 from insertionctl.files import BadInput, folder_lock, write_json
 from insertionctl.layout import DATASET, POLICY, RunLayout
@@ -206,7 +207,7 @@ def _mark_done(stage: Stage, spec: TaskSpec, recipe: Recipe, started: float, ext
     write_json(stage.folder / "resolved_spec.json", spec_dict(spec))
     write_json(stage.folder / "recipe.json", recipe.as_dict())
     write_json(stage.folder / "stage.json", {"stage": stage.name, "settings": stage.settings, "seconds": time.time() - started,
-                                              **extra, "key": stage.key})
+                                              **extra, "code": code_version(), "key": stage.key})
     (stage.folder / STARTED).unlink(missing_ok=True)
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from insertionctl.code_version import code_version
 from insertionctl.evaluate.report import load_runs
 from insertionctl.evaluate.runner import evaluate
 from insertionctl.evaluate.trials import grip_of, read_trials, sample_start
@@ -236,6 +237,7 @@ def test_run_end_to_end_then_reuse(tmp_path):
     for stage in ("collect", "train", "eval/delta", "eval/oracle"):
         done = json.loads((run / stage / "stage.json").read_text())
         assert done["key"] and (run / stage / "resolved_spec.json").exists() and (run / stage / "recipe.json").exists()
+        assert done["code"] == code_version()  # which code made it, for records kept past the run
     assert (run / "collect" / "dataset.h5").exists() and (run / "train" / "checkpoint.pt").exists()
     delta = json.loads((run / "eval" / "delta" / "summary.json").read_text())
     assert delta["trials"] == 2 and delta["policy"] == "delta" and delta["errors"] == 0
