@@ -2,10 +2,15 @@
 
     PYTHONPATH=. python bench/benchmark.py [--tasks usb,ac_2pin] [--seeds 0,1] [--out runs/bench]
                                            [--report docs/results/benchmark] [--dry-run]
+                                           [--records docs/results/benchmark/records] [--skip-run]
 
 One `insertionctl run TASKS --seeds S --recipe benchmark --out OUT` (default: every shipped
 task; stages already done are reused, so a second call costs only what changed), then
 `insertionctl report OUT --out REPORT`: REPORT/benchmark.md, benchmark.png and report.md.
+With --records, the small files of OUT's runs are first copied into that folder (replacing
+the same task, seed and policy, keeping the rest) and the report is made from it: a
+benchmark longer than one sitting grows there, session by session. --skip-run reports (and
+keeps) what OUT already holds.
 Then the wall time of every stage as its stage.json records it (a reused stage shows the time
 of the run that made it), the totals per stage, and this call's own wall time.
 Relative paths are taken from the current folder.
@@ -83,6 +88,14 @@ def print_times(rows, run_s: float, report_s: float) -> None:
     print(f"this call: run {run_s:.0f} s, report {report_s:.0f} s, total {run_s + report_s:.0f} s")
 
 
+def keep_records(out: Path, records: Path, out_shown: str) -> list[Path]:
+    from insertionctl.evaluate import benchmark, records as kept
+    from insertionctl.evaluate.report import find_summaries
+
+    runs = benchmark.benchmark_runs(find_summaries([out]))
+    return kept.keep(runs, out, records, out_shown)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--tasks", default=None, help="a,b: these tasks (default: every shipped task)")
@@ -91,14 +104,21 @@ def main() -> None:
     ap.add_argument("--out", default="runs/bench", help="the run folder, TASK/seedS below it (default runs/bench)")
     ap.add_argument("--report", default="docs/results/benchmark", help="the report folder (default docs/results/benchmark)")
     ap.add_argument("--dry-run", action="store_true", help="print the plan only")
+    ap.add_argument("--records", default=None, help="keep the runs' small files here and report from it")
+    ap.add_argument("--skip-run", action="store_true", help="report (and keep) what OUT holds, run nothing")
     args = ap.parse_args()
     out, report = shown(Path(args.out)), shown(Path(args.report))
     started = time.time()
-    run_s = call(["run", *task_args(args.tasks), "--seeds", args.seeds, "--recipe", args.recipe, "--out", out]
-                 + (["--dry-run"] if args.dry_run else []))
+    run_s = 0.0 if args.skip_run else call(
+        ["run", *task_args(args.tasks), "--seeds", args.seeds, "--recipe", args.recipe, "--out", out]
+        + (["--dry-run"] if args.dry_run else []))
     if args.dry_run:
         return
-    report_s = call(["report", out, "--out", report])
+    source = out
+    if args.records:
+        source = shown(Path(args.records))
+        print(f"kept the records of {len(keep_records(ROOT / out, ROOT / source, out))} runs in {source}")
+    report_s = call(["report", source, "--out", report])
     print_times(stage_times(ROOT / out, started), run_s, report_s)
 
 

@@ -231,3 +231,57 @@ def test_a_multi_task_network_shows_each_tasks_own_errors():
     usb = benchmark.task_validation(pooled, "usb")
     assert usb["samples"] == 20 and usb["delta"] == {"x": 0.3} and usb["delta_mean_baseline"] == {"x": 3.0}
     assert benchmark.task_validation(pooled, "round_peg") is pooled  # not among its tasks: the pooled rows
+
+
+def stamp(root: Path, commit: str, seconds: float) -> None:
+    """stage.json in every stage folder of a benchmark, as `pipeline._mark_done` leaves it."""
+    for f in root.rglob("summary.json"):
+        (f.parent / "trials.jsonl").write_text('{"success": true}\n')
+        for folder in (f.parent, f.parent.parent.parent / "train", f.parent.parent.parent / "collect"):
+            write_json(folder / "stage.json", {"stage": folder.name, "seconds": seconds, "key": "k",
+                                               "code": {"version": "0.1.0", "commit": commit, "dirty": False}})
+
+
+def test_records_grow_session_by_session_and_report_like_the_runs(tmp_path):
+    from insertionctl.evaluate import records
+
+    usb_only = {k: v for k, v in EVALS.items() if k[0] == "usb"}
+    first = make_benchmark(tmp_path / "s1" / "runs" / "bench", usb_only, {k: v for k, v in VALIDATION.items() if k[0] == "usb"})
+    stamp(first, "a" * 40, 60.0)
+    (first / "usb" / "seed0" / "train" / "checkpoint.pt").write_bytes(b"weights")  # not a record
+    kept = tmp_path / "records"
+    records.keep(benchmark.benchmark_runs(find_summaries([first])), first, kept, "runs/bench")
+    # a later session runs ac_2pin at another commit, and reruns usb seed 1's delta with fewer successes
+    later = {k: v for k, v in EVALS.items() if k[0] == "ac_2pin"} | {("usb", 1, "delta"): (150, 2.0, 7.0, 2.5)}
+    second = make_benchmark(tmp_path / "s2" / "runs" / "bench", later, {})
+    stamp(second, "b" * 40, 30.0)
+    records.keep(benchmark.benchmark_runs(find_summaries([second])), second, kept, "runs/bench")
+
+    assert not (kept / "usb" / "seed0" / "train" / "checkpoint.pt").exists()
+    assert (kept / "usb" / "seed0" / "eval" / "delta" / "trials.jsonl").is_file()
+    b = benchmark.build(find_summaries([kept]))
+    assert b.tasks == ["ac_2pin", "usb"] and b.seeds == [0, 1]
+    assert b.learned[("usb", 0)].summary["successes"] == 198  # kept from the first session
+    assert b.learned[("usb", 1)].summary["successes"] == 150  # replaced by the rerun
+    assert b.validation[("usb", 0)]["samples"] == 60
+    assert benchmark.run_command(b)[0].endswith("--recipe benchmark --out runs/bench")
+    md = benchmark.markdown(b, "insertionctl report records --out rep")
+    assert f"kept in {kept}" in md
+    prov = md.split("## Where each row was measured")[1]
+    assert row_of(prov, "usb")[:3] == ["usb", "0", "aaaaaaa"] and row_of(prov, "ac_2pin")[:3] == ["ac_2pin", "0", "bbbbbbb"]
+    usb1 = next(line for line in prov.splitlines() if line.startswith("| usb | 1 |"))
+    assert "| bbbbbbb |" in usb1  # the rerun's commit: the delta trials that stand are the rerun's
+    # usb: collect, train, delta, spiral, oracle at 60 s on two seeds, less seed 1's delta (30 s);
+    # ac_2pin: collect, train, delta at 30 s on two seeds
+    assert f"sum to {(60 * 9 + 30 + 30 * 6) / 3600:.1f} h" in prov
+    result = runner.invoke(app, ["report", str(kept), "--out", str(tmp_path / "rep")])
+    assert result.exit_code == 0, result.output
+    assert row_of((tmp_path / "rep" / "benchmark.md").read_text(), "usb")[-2] == "no"  # 150/200 on seed 1
+
+
+def test_a_records_marker_that_names_no_runs_is_one_line_and_exit_2(tmp_path):
+    root = make_benchmark(tmp_path / "bench")
+    (root / "records.json").write_text("[]")
+    result = runner.invoke(app, ["report", str(root), "--out", str(tmp_path / "rep")])
+    assert result.exit_code == 2 and "records.json: not a records marker" in result.stderr
+    assert not (tmp_path / "rep").exists()

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from insertionctl.evaluate import records
 from insertionctl.evaluate.report import _float, num, success_error_bars
 from insertionctl.files import BadInput, write_atomic, write_figure
 from insertionctl.layout import RunLayout
@@ -52,6 +53,7 @@ class Benchmark:
     root: Path
     recipe: str | None  # the recipe named in the runs' recipe.json, when they all name one
     shipped_tasks: list[str] = field(default_factory=list)
+    made_in: str | None = None  # a records folder's: the `run --out` its runs were made in
 
 
 def _run_of(f: Path, summary: dict) -> Run | None:
@@ -174,8 +176,9 @@ def build(found: list[tuple[Path, dict]]) -> Benchmark | None:
     folders = {(r.task, r.seed): r.folder for r in runs}
     validation = {key: task_validation(v, key[0]) for key, folder in folders.items()
                   if (v := read_validation(folder)) is not None}
-    return Benchmark(tasks, seeds, learned, baseline("spiral"), baseline("oracle"), validation, _root(runs),
-                     _recipe_name(runs), [p.stem for p in list_tasks()])
+    root = _root(runs)
+    return Benchmark(tasks, seeds, learned, baseline("spiral"), baseline("oracle"), validation, root,
+                     _recipe_name(runs), [p.stem for p in list_tasks()], records.made_in(root))
 
 
 # ------------------------------------------------------------------ cells
@@ -287,15 +290,37 @@ def validation_table(b: Benchmark) -> str:
     return "\n".join(lines) + "\n"
 
 
+def provenance_table(b: Benchmark) -> str:
+    """Per task and seed: the commit that ran the learned policy's trials (rows kept in a
+    records folder can come from several sessions) and every stage's wall time."""
+    lines = ["| task | seed | code | collect (s) | train (s) | learned eval (s) | spiral (s) | oracle (s) |",
+             "|" + "---|" * 8]
+    total = 0.0
+    folders = {(r.task, r.seed): r.folder for r in [*b.learned.values(), *b.spiral.values(), *b.oracle.values()]}
+    for task, seed in sorted(folders, key=lambda k: (k[0], _seed_order(k[1]))):
+        layout = RunLayout(folders[(task, seed)])
+        learned = b.learned.get((task, seed))
+        stages = [records.stage_record(layout.collect), records.stage_record(layout.train),
+                  records.stage_record(layout.eval(learned.policy)) if learned else None,
+                  records.stage_record(layout.eval("spiral")), records.stage_record(layout.eval("oracle"))]
+        times = [records.seconds(st) for st in stages]
+        total += sum(t for t in times if t is not None)
+        code = records.commit_label(stages[2] or stages[1])
+        lines.append("| " + " | ".join([task, "-" if seed is None else str(seed), code,
+                                        *(num(t, ".0f") for t in times)]) + " |")
+    return "\n".join(lines) + f"\n\nStage wall times above sum to {total / 3600:.1f} h on the machine that ran them.\n"
+
+
 def run_command(b: Benchmark) -> tuple[str, bool]:
     """The `run` that made the folders, and whether its recipe came from them (else the
     benchmark recipe is assumed). `run` does not store its command line; the tasks, seeds
-    and root are where it put them."""
+    and root are where it put them (a records folder names the root its runs were made in)."""
     tasks = "tasks/*.yaml" if b.shipped_tasks and set(b.tasks) == set(b.shipped_tasks) else \
         " ".join(f"tasks/{t}.yaml" for t in b.tasks)
     seeds = [s for s in b.seeds if s is not None]
     seed_opt = f" --seeds {','.join(map(str, seeds))}" if seeds else ""
-    return f"insertionctl run {tasks}{seed_opt} --recipe {b.recipe or 'benchmark'} --out {b.root}", b.recipe is not None
+    root = b.made_in or b.root
+    return f"insertionctl run {tasks}{seed_opt} --recipe {b.recipe or 'benchmark'} --out {root}", b.recipe is not None
 
 
 LEGEND = """\
@@ -312,11 +337,14 @@ def markdown(b: Benchmark, report_command: str) -> str:
     made, from_folders = run_command(b)
     how = "recipe as recorded in the runs' recipe.json" if from_folders else \
         "recipe not recorded in the folders; the benchmark recipe assumed"
+    if b.made_in is not None:
+        how += f"; their small files kept in {b.root} by `bench/benchmark.py --records`, one session's rows at a time"
     return (f"# Benchmark\n\nRegenerate this file: `{report_command}`\n\n"
             f"Runs made by: `{made}` ({how})\n\n"
             f"## Learned policy, spiral search and oracle\n\n{results_table(b)}\n{target_lines(b)}\n{LEGEND}\n"
             f"## Held-out error of the network (median abs error: network / predict-the-mean baseline)\n\n"
-            f"{validation_table(b)}")
+            f"{validation_table(b)}\n"
+            f"## Where each row was measured: code and stage wall times\n\n{provenance_table(b)}")
 
 
 # ------------------------------------------------------------------ figure
