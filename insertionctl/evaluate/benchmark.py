@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from insertionctl.evaluate import records
+from insertionctl.evaluate import failures, records
 from insertionctl.evaluate.report import _float, num, success_error_bars
 from insertionctl.files import BadInput, write_atomic, write_figure
 from insertionctl.layout import RunLayout
@@ -290,6 +290,21 @@ def validation_table(b: Benchmark) -> str:
     return "\n".join(lines) + "\n"
 
 
+def failures_table(b: Benchmark) -> str:
+    rows = [(task, "-" if seed is None else str(seed), failures.run_failures(run.file.parent) if run else None)
+            for task in b.tasks for seed in b.seeds for run in [b.learned.get((task, seed))]]
+    return failures.table(rows)
+
+
+FAILURE_LEGEND = """\
+End state of each failed trial, from its trials.jsonl: above the face (never reached it), on
+the face (the tips within 1 mm of its height: beside the hole, or on its chamfer), part-way
+down the hole (jammed or wedged), a multi-step trial's later step (it inserted, then a turn or
+a later insert failed), left the localization region (stopped), or a simulator error.
+Offset and yaw: the plug's axis from the hole's, and its turn about it, at the end.
+"""
+
+
 def provenance_table(b: Benchmark) -> str:
     """Per task and seed: the commit that ran the learned policy's trials (rows kept in a
     records folder can come from several sessions) and every stage's wall time."""
@@ -344,6 +359,7 @@ def markdown(b: Benchmark, report_command: str) -> str:
             f"## Learned policy, spiral search and oracle\n\n{results_table(b)}\n{target_lines(b)}\n{LEGEND}\n"
             f"## Held-out error of the network (median abs error: network / predict-the-mean baseline)\n\n"
             f"{validation_table(b)}\n"
+            f"## How the learned policy's failures ended\n\n{failures_table(b)}\n{FAILURE_LEGEND}\n"
             f"## Where each row was measured: code and stage wall times\n\n{provenance_table(b)}")
 
 
