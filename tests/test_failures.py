@@ -19,7 +19,8 @@ def test_each_end_state_has_its_mode():
     assert failures.mode_of(row(above_mm=11.4), DEPTH) == "on the face"  # in a 0.5 mm chamfer
     assert failures.mode_of(row(above_mm=10.5), DEPTH) == "part-way down"
     assert failures.mode_of(row(above_mm=3.0), DEPTH) == "part-way down"
-    assert failures.mode_of(row(above_mm=13.5), DEPTH) == "above the face"
+    assert failures.mode_of(row(above_mm=13.5), DEPTH) == "on the face"  # tilted on it
+    assert failures.mode_of(row(above_mm=14.5), DEPTH) == "above the face"
     assert failures.mode_of(row(above_mm=math.nan, error="LeftRegion: 6.1 mm from the start"), DEPTH) == "left region"
     assert failures.mode_of(row(above_mm=math.nan, error="RobotError: no IK solution"), DEPTH) == "sim error"
     assert failures.mode_of(row(above_mm=0.2, steps_done=1), DEPTH) == "a later step"

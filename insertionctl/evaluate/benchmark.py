@@ -298,10 +298,11 @@ def failures_table(b: Benchmark) -> str:
 
 FAILURE_LEGEND = """\
 End state of each failed trial, from its trials.jsonl: above the face (never reached it), on
-the face (the tips within 1 mm of its height: beside the hole, or on its chamfer), part-way
-down the hole (jammed or wedged), a multi-step trial's later step (it inserted, then a turn or
-a later insert failed), left the localization region (stopped), or a simulator error.
-Offset and yaw: the plug's axis from the hole's, and its turn about it, at the end.
+the face (the tips from 1 mm below its height to 2 mm above: beside the hole, on its chamfer,
+or tilted on it), part-way down the hole (jammed or wedged), a multi-step trial's later step
+(it inserted, then a turn or a later insert failed), left the localization region (stopped),
+or a simulator error. Offset and yaw: the plug's axis from the hole's, and its turn about it,
+at the end.
 """
 
 

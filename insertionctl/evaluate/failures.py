@@ -13,7 +13,8 @@ import numpy as np
 from insertionctl.evaluate.report import num
 from insertionctl.evaluate.trials import read_trials
 
-ENTRY_BAND = 1e-3  # m: a tip within this of the face's height (a chamfer's depth and then some) is on the face
+ENTRY_BAND = 1e-3  # m: tips this far below the face are on it still (in a chamfer's depth and then some)
+TILT_BAND = 2e-3  # m: and this far above it (a plug tilted on the face, a shell's rim on a post)
 MODES = ("above the face", "on the face", "part-way down", "a later step", "left region", "sim error")
 
 
@@ -37,7 +38,7 @@ def mode_of(row: dict, depth: float) -> str:
     if row.get("steps_done", 0) >= 1:  # a multi-step trial inserted, then a turn or a later insert failed
         return "a later step"
     above = float(row.get("insertion_error_mm", float("nan"))) * 1e-3
-    if not np.isfinite(above) or above > depth + ENTRY_BAND:
+    if not np.isfinite(above) or above > depth + TILT_BAND:
         return "above the face"
     return "on the face" if above >= depth - ENTRY_BAND else "part-way down"
 
