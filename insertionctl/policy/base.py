@@ -9,6 +9,11 @@ only lowers. The hole's walls then hold x, y and yaw, and every residual correct
 network still predicts becomes a force or a torque on them through the wrist's stiffness:
 a yaw correction asked for while the pins enter wedges them half-way in
 (docs/decisions/0007-engaged-depth-rule.md).
+
+A second: while the wrist feels contact, the step moves at most `contact_step` sideways and
+does not lower while the correction asked for is larger. A plug pressed on the face and
+pulled sideways by a correction larger than the fit tilts in the fingers, and a tilted plug
+is a view the network never saw (docs/decisions/0022-contact-step.md).
 """
 
 from __future__ import annotations
@@ -71,6 +76,12 @@ class ResidualPolicy:
         # contact-force comparison
         left = obs.pose.position[2] - self.z_floor
         delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
+        ex = cell.spec.execution
+        if ex.contact_step is not None and float(np.linalg.norm(obs.wrench.force)) > ex.contact_force:
+            sideways = float(np.hypot(delta[0], delta[1]))
+            if sideways > ex.contact_step:
+                delta[:2] *= ex.contact_step / sideways
+                delta[2] = 0.0  # slide first, with the plug unloaded; lower once the correction is small
         if self.region is None:
             return apply_correction(obs.pose, delta)
         self.region.check(obs.pose)

@@ -402,6 +402,12 @@ class ExecutionDoc(_Doc):
         2.0, description="Once the pin tips are this far below the socket's top face (by the known z_0), the residual step "
                          "only lowers: it stops correcting x, y and orientation, and the walls guide the plug. null applies "
                          "Delta all the way down, as Algorithm 2 is written (mm).")
+    contact_step_mm: PositiveLength | None = Field(
+        0.3, description="While the wrist feels contact (contact_force_n), each residual step moves the plug at most this "
+                         "far sideways, and does not lower while the correction it was asked for is larger: a plug "
+                         "dragged or pressed across the face tilts in the fingers. null applies Delta in contact as in free "
+                         "space, as Algorithm 2 is written (mm).")
+    contact_force_n: Force = Field(2.0, description="The wrist force above which contact_step_mm applies (N).")
     turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "
