@@ -46,27 +46,3 @@ def test_a_small_correction_in_contact_and_any_in_free_space_are_applied_as_aske
 def test_null_contact_step_is_algorithm_2_as_written():
     moved = step(np.r_[0.0012, -0.0009, 0.0, 0.0, 0.0, 0.0], force_n=4.0, contact_step=None)
     assert moved[:2] == pytest.approx([0.0012, -0.0009], abs=1e-9) and moved[2] < -1e-4
-
-
-def test_contact_is_latched_near_its_height_and_a_held_step_goes_back_down_to_it():
-    """A held step unloads the plug and the pressed arm springs up: the next observations feel
-    no force. Within CONTACT_LATCH of the contact's height the plug still counts as in contact,
-    and a large correction slides it back at that height rather than slamming it down."""
-    from insertionctl.policy.base import CONTACT_LATCH
-
-    ex = SPEC.execution
-    cell = SimpleNamespace(spec=SPEC, final_pose=Pose(np.r_[0.45, 0.0, Z0], np.eye(3)))
-    asked = np.r_[0.0012, 0.0, 0.0, 0.0, 0.0, 0.0]
-    policy = ResidualPolicy("asked", lambda obs: asked, ex.transition_radius / ex.lowering_rate, needs_images=False)
-
-    def at(z, force_n):
-        here = Pose(np.r_[0.45, 0.0, z], np.eye(3))
-        obs = Observation(None, None, Wrench(np.r_[0.0, 0.0, -force_n], np.zeros(3)), here, 0.0)
-        return policy.next_point(cell, obs).position - here.position
-
-    policy.start(cell, Pose(np.r_[0.45, 0.0, ABOVE_FACE + 0.01], np.eye(3)))
-    assert at(ABOVE_FACE, 4.0)[2] == pytest.approx(0.0, abs=1e-12)  # the contact, at its height
-    sprung = at(ABOVE_FACE + 0.0006, 0.3)
-    assert sprung[0] == pytest.approx(0.0003, abs=1e-9) and sprung[2] == pytest.approx(-0.0006, abs=1e-9)
-    free = at(ABOVE_FACE + CONTACT_LATCH + 0.0005, 0.3)  # clear of the face: a free-space step
-    assert free[0] == pytest.approx(0.0012, abs=1e-9) and free[2] < -1e-3

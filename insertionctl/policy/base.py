@@ -10,10 +10,8 @@ network still predicts becomes a force or a torque on them through the wrist's s
 a yaw correction asked for while the pins enter wedges them half-way in
 (docs/decisions/0007-engaged-depth-rule.md).
 
-A second: while the plug is in contact (the wrist feels more than `contact_force`, or did at
-most CONTACT_LATCH below where the TCP is now), the step moves at most `contact_step`
-sideways, and while the correction asked for is larger it stays at the last contact's height
-instead of lowering. A plug pressed on the face and
+A second: while the wrist feels contact, the step moves at most `contact_step` sideways and
+does not lower while the correction asked for is larger. A plug pressed on the face and
 pulled sideways by a correction larger than the fit tilts in the fingers, and a tilted plug
 is a view the network never saw (docs/decisions/0022-contact-step.md).
 """
@@ -30,7 +28,6 @@ from insertionctl.pose import Pose
 from insertionctl.robot.interface import Observation
 
 Corrector = Callable[[Observation], np.ndarray]
-CONTACT_LATCH = 0.002  # m: below the last contact's height plus this, the plug counts as in contact
 
 
 class Policy(Protocol):
@@ -39,16 +36,6 @@ class Policy(Protocol):
 
     def start(self, cell, target: Pose) -> None:
         """A new trial begins at `target` (T)."""
-
-    def _in_contact(self, obs: Observation, threshold: float) -> bool:
-        """The wrist feels more than `threshold`, or did at most CONTACT_LATCH below where the
-        TCP is now. A held step unloads the plug, and its force drops under the threshold for a
-        step or two: a full step then would slam it back down."""
-        z = float(obs.pose.position[2])
-        if float(np.linalg.norm(obs.wrench.force)) > threshold:
-            self.contact_z = z
-            return True
-        return self.contact_z is not None and z < self.contact_z + CONTACT_LATCH
 
     def next_point(self, cell, obs: Observation) -> Pose:
         """Where to move next, from the current observation."""
@@ -77,17 +64,6 @@ class ResidualPolicy:
             z0 + cell.spec.socket.insertion_depth - ex.engaged_depth
         ev = cell.spec.evaluation
         self.region = Region.for_trial(target, ev.b_xy, ev.b_theta) if self.bounded else None
-        self.contact_z = None  # the TCP's height at the last contact (m)
-
-    def _in_contact(self, obs: Observation, threshold: float) -> bool:
-        """The wrist feels more than `threshold`, or did at most CONTACT_LATCH below where the
-        TCP is now. A held step unloads the plug, and its force drops under the threshold for a
-        step or two: a full step then would slam it back down."""
-        z = float(obs.pose.position[2])
-        if float(np.linalg.norm(obs.wrench.force)) > threshold:
-            self.contact_z = z
-            return True
-        return self.contact_z is not None and z < self.contact_z + CONTACT_LATCH
 
     def next_point(self, cell, obs: Observation) -> Pose:
         if obs.pose.position[2] < self.z_engaged:
@@ -101,13 +77,11 @@ class ResidualPolicy:
         left = obs.pose.position[2] - self.z_floor
         delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
         ex = cell.spec.execution
-        if ex.contact_step is not None and self._in_contact(obs, ex.contact_force):
+        if ex.contact_step is not None and float(np.linalg.norm(obs.wrench.force)) > ex.contact_force:
             sideways = float(np.hypot(delta[0], delta[1]))
             if sideways > ex.contact_step:
                 delta[:2] *= ex.contact_step / sideways
-                # slide at the height of the last contact, lightly loaded: held where it is, the
-                # pressed arm springs back up and the next full step slams the plug down again
-                delta[2] = min(0.0, self.contact_z - float(obs.pose.position[2]))
+                delta[2] = 0.0  # slide first, with the plug unloaded; lower once the correction is small
         if self.region is None:
             return apply_correction(obs.pose, delta)
         self.region.check(obs.pose)

@@ -403,11 +403,10 @@ class ExecutionDoc(_Doc):
                          "only lowers: it stops correcting x, y and orientation, and the walls guide the plug. null applies "
                          "Delta all the way down, as Algorithm 2 is written (mm).")
     contact_step_mm: PositiveLength | None = Field(
-        0.3, description="While the plug is in contact (the wrist feels more than contact_force_n, or did within 2 mm "
-                         "below), each residual step moves it at most this far sideways, and while the correction asked "
-                         "for is larger it stays at the last contact's height instead of lowering: a plug dragged or "
-                         "pressed across the face tilts in the fingers. null applies Delta in contact as in free space, "
-                         "as Algorithm 2 is written (mm).")
+        0.3, description="While the wrist feels contact (contact_force_n), each residual step moves the plug at most this "
+                         "far sideways, and does not lower while the correction it was asked for is larger: a plug "
+                         "dragged or pressed across the face tilts in the fingers. null applies Delta in contact as in free "
+                         "space, as Algorithm 2 is written (mm).")
     contact_force_n: Force = Field(2.0, description="The wrist force above which contact_step_mm applies (N).")
     turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
