@@ -1,0 +1,109 @@
+"""The contact step's before and after: each task's trained network evaluated with
+`execution.contact_step_mm` off (null, Algorithm 2 as written) and at the task file's own
+value, on the same trials.
+
+    PYTHONPATH=. python bench/contact_step.py [--runs runs/bench] [--seed 0] [--tasks a,b]
+                                              [--trials 200] [--out runs/contact_step]
+                                              [--page docs/results/contact_step.md]
+
+For every task with a network in RUNS/TASK/seedS/train (what `insertionctl run ... --seeds S
+--out RUNS` leaves; a shipped task, or a held-out connector of bench/heldout/), the "on" trials are the run's own eval stage where it ran with the step,
+else `insertionctl eval` makes them in OUT/TASK/on. The "off" trials are OUT/TASK/off, made
+by `insertionctl eval` from a copy of the task file with the step set to null unless that
+folder holds them already (an eval stage of code older than the option, which behaves as
+null, can be copied there). Prints a Markdown table, and with --page writes it headed by this
+command: success, mean time and mean peak force of each, and how the failures ended
+(`evaluate.failures`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from insertionctl.evaluate import failures  # noqa: E402
+from insertionctl.evaluate.report import num  # noqa: E402
+from insertionctl.spec import resolve_task  # noqa: E402
+
+
+def task_file(task: str) -> Path:
+    """A shipped task's file, or a held-out connector's (bench/heldout/TASK.yaml)."""
+    held_out = ROOT / "bench" / "heldout" / f"{task}.yaml"
+    return held_out if held_out.is_file() else Path(resolve_task(task))
+
+
+def off_task(task: str, folder: Path) -> Path:
+    """A copy of the task file with the contact step off; same name, so the same trials."""
+    doc = yaml.safe_load(task_file(task).read_text())
+    doc.setdefault("execution", {})["contact_step_mm"] = None
+    out = folder / "contact_off" / f"{task}.yaml"  # a task file is named after its task
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def evaluate(task_file: str, policy: str, checkpoint: Path, trials: int, out: Path) -> Path:
+    if not (out / "summary.json").is_file():
+        cmd = [sys.executable, "-m", "insertionctl", "eval", "--task", task_file, "--policy", policy,
+               "--checkpoint", str(checkpoint), "--trials", str(trials), "--workers", "2", "--out", str(out)]
+        print("$ " + shlex.join(cmd[2:]), flush=True)
+        subprocess.run(cmd, cwd=ROOT, check=True)
+    return out
+
+
+def stepless(eval_folder: Path) -> bool:
+    """Whether an eval ran without the contact step (null, or code older than the option)."""
+    ex = json.loads((eval_folder / "resolved_spec.json").read_text())["execution"]
+    return ex.get("contact_step") is None
+
+
+def cells(folder: Path) -> list[str]:
+    s = json.loads((folder / "summary.json").read_text())
+    f = failures.run_failures(folder)
+    modes = "-" if not f or not f["failures"] else ", ".join(f"{n} {m}" for m, n in f["modes"].items() if n)
+    return [f"{s['successes']}/{s['trials']}", num(s.get("time_mean_s")), num(s.get("peak_force_mean_n"), ".1f"), modes]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=Path, nargs="+", default=[Path("runs/bench")], help="run folders holding TASK/seedS")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tasks", default=None, help="a,b: these tasks (default: every task with a network in RUNS)")
+    ap.add_argument("--trials", type=int, default=200)
+    ap.add_argument("--out", type=Path, default=Path("runs/contact_step"))
+    ap.add_argument("--page", type=Path, default=None)
+    args = ap.parse_args()
+    seed = f"seed{args.seed}"
+    runs = {p.parents[2].name: p.parents[3] for root in args.runs
+            for p in sorted(root.glob(f"*/{seed}/train/policy.json"))}
+    tasks = args.tasks.split(",") if args.tasks else list(runs)
+    head = ["task", "policy", "off: success", "off: time (s)", "off: peak force (N)", "off: failures",
+            "on: success", "on: time (s)", "on: peak force (N)", "on: failures"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for task in tasks:
+        run = runs[task] / task / seed
+        spec = json.loads((run / "collect" / "resolved_spec.json").read_text())
+        policy = spec["execution"]["policy"]
+        off = evaluate(str(off_task(task, args.out / task)), policy, run / "train", args.trials, args.out / task / "off")
+        on = run / "eval" / policy
+        if not (on / "summary.json").is_file() or stepless(on):
+            on = evaluate(str(task_file(task)), policy, run / "train", args.trials, args.out / task / "on")
+        lines.append("| " + " | ".join([task, policy, *cells(off), *cells(on)]) + " |")
+    table = "\n".join(lines) + "\n"
+    print(table)
+    if args.page:
+        command = "PYTHONPATH=. python bench/contact_step.py " + shlex.join(sys.argv[1:])
+        args.page.write_text(f"# The contact step, off and on\n\nRegenerate this file: `{command}`\n\n{table}")
+
+
+if __name__ == "__main__":
+    main()
