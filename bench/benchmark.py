@@ -19,7 +19,6 @@ Relative paths are taken from the current folder.
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import time
@@ -59,13 +58,14 @@ def call(args: list[str]) -> float:
 
 def stage_times(out: Path, since: float) -> list[tuple[str, str, float, bool]]:
     """(run folder, stage, seconds, ran in this call) of every finished stage below `out`."""
+    from insertionctl.evaluate.records import seconds as seconds_of, stage_record
+
     rows = []
     for f in sorted(out.rglob("stage.json")):
-        try:
-            d = json.loads(f.read_text())
-            stage, seconds = str(d["stage"]), float(d.get("seconds", 0.0))
-        except (OSError, ValueError, KeyError, TypeError):
+        d = stage_record(f.parent)
+        if d is None or "stage" not in d:
             continue
+        stage, seconds = str(d["stage"]), seconds_of(d) or 0.0
         folder = f.parent.parent.parent if stage.startswith("eval:") else f.parent.parent
         if stage.startswith("collect:"):  # a multi-task recipe: collect/TASK/stage.json
             folder = folder.parent

@@ -2,13 +2,14 @@
 `execution.contact_step_mm` off (null, Algorithm 2 as written) and at the task file's own
 value, on the same trials.
 
-    PYTHONPATH=. python bench/contact_step.py [--runs runs/bench] [--seed 0] [--tasks a,b]
+    PYTHONPATH=. python bench/contact_step.py [--runs runs/bench ...] [--seed 0] [--tasks a,b]
                                               [--trials 200] [--out runs/contact_step]
                                               [--page docs/results/contact_step.md]
 
 For every task with a network in RUNS/TASK/seedS/train (what `insertionctl run ... --seeds S
---out RUNS` leaves; a shipped task, or a held-out connector of bench/heldout/), the "on" trials are the run's own eval stage where it ran with the step,
-else `insertionctl eval` makes them in OUT/TASK/on. The "off" trials are OUT/TASK/off, made
+--out RUNS` leaves; a shipped task, or a held-out connector of bench/heldout/), the "on"
+trials are the run's own eval stage where it ran with the step, else `insertionctl eval`
+makes them in OUT/TASK/on. The "off" trials are OUT/TASK/off, made
 by `insertionctl eval` from a copy of the task file with the step set to null unless that
 folder holds them already (an eval stage of code older than the option, which behaves as
 null, can be copied there). Prints a Markdown table, and with --page writes it headed by this
