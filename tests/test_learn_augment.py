@@ -16,8 +16,11 @@ from insertionctl.learn.augment import (
     augment,
     augment_pair,
     contrastive_preset,
+    network_input,
     regression_preset,
+    resize,
     sample_params,
+    views,
 )
 
 
@@ -151,3 +154,34 @@ def test_config_rejects_nonsense():
         AugmentConfig(erase_prob=1.5)
     with pytest.raises(ValueError):
         AugmentConfig(brightness=2.0)
+
+
+# ------------------------------------------------------------------ zoomed views
+def test_zoom_one_gives_the_images_as_they_are():
+    x = torch.rand(2, 6, 40, 40, generator=_gen(3))
+    assert views(x, 20, 1.0) is x
+    assert network_input(x, 20, 1.0).shape == (2, 6, 20, 20)
+
+
+def test_zoom_adds_the_central_part_at_the_cameras_own_pixels():
+    x = torch.rand(2, 6, 64, 64, generator=_gen(4))
+    v = views(x, 32, 2.0)
+    assert v.shape == (2, 12, 32, 32)
+    # the full view, shrunk; then the central 32 x 32 of each camera, untouched
+    assert torch.equal(v[:, :6], resize(x, 32))
+    assert torch.equal(v[:, 6:], x[..., 16:48, 16:48])
+    # a mark off the centre shows in the full view only; one at the centre in both
+    y = torch.zeros(1, 6, 64, 64)
+    y[..., 2:6, 2:6] = 1.0
+    assert views(y, 32, 2.0)[:, 6:].max() == 0 and views(y, 32, 2.0)[:, :6].max() > 0
+    y = torch.zeros(1, 6, 64, 64)
+    y[..., 30:34, 30:34] = 1.0
+    z = views(y, 32, 2.0)
+    assert z[:, 6:].sum() > 3 * z[:, :6].sum() > 0  # four times the pixels on it when zoomed
+
+
+def test_zoomed_views_augment_as_one_stack():
+    x = torch.rand(2, 6, 64, 64, generator=_gen(5))
+    p = sample_params(regression_preset(32), _gen(6))
+    out = apply(p, views(x, 32, 2.0))
+    assert out.shape == (2, 12, 32, 32) and 0.0 <= float(out.min()) and float(out.max()) <= 1.0

@@ -173,3 +173,19 @@ def test_infonce_learns_to_match_pairs():
         shuffled = float(model.contrastive_loss(a, b.roll(1, dims=0)))
     assert matched < 0.5 * before, (before, matched)
     assert matched < shuffled, (matched, shuffled)
+
+
+def test_zoom_doubles_the_trunks_input_and_nothing_else():
+    plain, zoomed = InsertionNet(ModelConfig()), InsertionNet(ModelConfig(zoom=2.0))
+    assert plain.backbone.conv1.in_channels == 6 and zoomed.backbone.conv1.in_channels == 12
+    # every other weight has the plain network's shape, so only the first convolution costs more
+    a, b = plain.state_dict(), zoomed.state_dict()
+    assert a.keys() == b.keys()
+    assert [k for k in a if a[k].shape != b[k].shape] == ["backbone.conv1.weight", "key_backbone.conv1.weight"]
+    out = zoomed.delta(torch.rand(2, 12, 32, 32), torch.zeros(2, 6))
+    assert out.shape == (2, 6) and torch.isfinite(out).all()
+    with pytest.raises(RuntimeError):  # a zoomed network is not given plain views
+        zoomed.delta(torch.rand(2, 6, 32, 32), torch.zeros(2, 6))
+    for bad in (0.5, 9.0):
+        with pytest.raises(ValueError, match="zoom"):
+            ModelConfig(zoom=bad)

@@ -285,3 +285,22 @@ def test_a_records_marker_that_names_no_runs_is_one_line_and_exit_2(tmp_path):
     result = runner.invoke(app, ["report", str(root), "--out", str(tmp_path / "rep")])
     assert result.exit_code == 2 and "records.json: not a records marker" in result.stderr
     assert not (tmp_path / "rep").exists()
+
+
+KEPT = Path(__file__).resolve().parents[1] / "docs" / "results" / "benchmark" / "records"
+
+
+@pytest.mark.parametrize("row", sorted(p.parents[1].relative_to(KEPT).as_posix()
+                                       for p in KEPT.glob("*/seed*/train/stage.json")))
+def test_kept_benchmark_rows_are_still_the_benchmark_recipes_stages(row, tmp_path):
+    """The README's rows were made by `run --recipe benchmark`. A new recipe field or key rule
+    that silently changed their collect or train keys would make every kept row a network
+    that `run` no longer reuses, and the table would no longer be what the command makes."""
+    import json
+
+    task, seed = row.split("/")
+    target = run_targets([load_task(resolve_task(task))], load_recipe(resolve_recipe("benchmark")), tmp_path,
+                         [int(seed.removeprefix("seed"))])[0]
+    keys = {s.name: s.key for s in plan(target.spec, target.recipe, target.folder)}
+    for stage in ("collect", "train"):
+        assert keys[stage] == json.loads((KEPT / row / stage / "stage.json").read_text())["key"], stage

@@ -328,3 +328,40 @@ def test_a_training_after_an_evaluation_gets_its_cores_back(dataset, tmp_path, r
     assert torch.get_num_threads() == 2
     Trainer(_recipe(threads=1), [dataset], tmp_path / "u")
     assert torch.get_num_threads() == 1
+
+
+# ------------------------------------------------------------------ zoomed views
+def test_a_zoomed_network_learns_and_runs_as_a_policy(dataset, tmp_path):
+    """train.zoom 2 at half the camera's resolution: the trunk sees the full view and the
+    central half at the camera's own pixels, learns from them, and the deployed policy builds
+    the same views from a camera image."""
+    from insertionctl.learn.data import TrainingData
+    from insertionctl.policy.learned import LearnedModel
+    from insertionctl.robot.interface import Observation, Wrench
+    from insertionctl.pose import Pose
+
+    half = IMAGE // 2
+    tr = Trainer(_recipe(image_size=half, zoom=2.0, steps=120, eval_every=120), [dataset], tmp_path / "z")
+    result = tr.fit()
+    v = result.validation
+    for axis in ("x", "y"):
+        assert v["delta"][axis] <= 0.7 * v["delta_mean_baseline"][axis], (axis, v["delta"], v["delta_mean_baseline"])
+    model = LearnedModel(tmp_path / "z")
+    assert model.cfg.zoom == 2.0 and model.model.backbone.conv1.in_channels == 12
+    # the policy's answer is the trainer's for the same stored sample
+    data = TrainingData([dataset], 0.1, 0, 0)
+    b = data.batch(np.array([[0, 0]]))
+    left = (b.images[0, :3].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    right = (b.images[0, 3:].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    obs = Observation(left, right, Wrench(b.wrench[0, :3].numpy(), b.wrench[0, 3:].numpy()), Pose.identity(), 0.0)
+    tr.model.eval()
+    with torch.no_grad():
+        want = tr.model.delta_head(tr.model.features(tr._input(b.images), b.wrench))[0].numpy()
+    assert np.allclose(model.delta(obs), tr.data.norm.denormalise(want), atol=1e-5)
+
+
+def test_zoom_on_images_too_small_for_it_is_one_line(dataset, tmp_path):
+    from insertionctl.files import BadInput
+
+    with pytest.raises(BadInput, match=r"too small for train.zoom 4 at 16 px \(need 64 px"):
+        Trainer(_recipe(image_size=IMAGE // 2, zoom=4.0), [dataset], tmp_path / "z")

@@ -222,6 +222,26 @@ def resize(images: torch.Tensor, size: int) -> torch.Tensor:
     return out.clamp(0.0, 1.0)  # filter weights sum to 1 only up to rounding: 1 + 1e-7 happens
 
 
+def views(images: torch.Tensor, size: int, zoom: float = 1.0) -> torch.Tensor:
+    """What the trunk is given from the cameras' images (B, 6, H, W): with zoom 1 the images
+    themselves (augment or `network_input` brings them to `size`); with zoom > 1 each is
+    shrunk to size x size and followed by its central 1/zoom, also at size x size, so
+    (B, 12, size, size). The central part is where the hole and the pin tips meet when they
+    are close, and it keeps the camera's own pixels there (native H >= zoom * size)."""
+    if zoom <= 1.0:
+        return images
+    h, w = images.shape[-2:]
+    ch, cw = max(1, round(h / zoom)), max(1, round(w / zoom))
+    top, left = (h - ch) // 2, (w - cw) // 2
+    centre = images[..., top:top + ch, left:left + cw]
+    return torch.cat([resize(images, size), resize(centre, size)], dim=1)
+
+
+def network_input(images: torch.Tensor, size: int, zoom: float = 1.0) -> torch.Tensor:
+    """Un-augmented camera images (B, 6, H, W) as the network takes them."""
+    return resize(views(images, size, zoom), size)
+
+
 def _warp(p: AugmentParams, images: torch.Tensor) -> torch.Tensor:
     if p.is_identity_warp:
         return resize(images, p.size)

@@ -26,6 +26,7 @@ from torch import nn
 from insertionctl.learn.resnet import FEATURE_DIM, resnet18_features
 
 IMAGE_CHANNELS = 6
+MAX_ZOOM = 8.0
 FT_FEATURES = 8  # force direction (3), moment direction (3), two contact flags
 DELTA_DIM = 6  # dx, dy, dz, dtheta_x, dtheta_y, dtheta_z
 # ImageNet statistics, so torchvision weights see inputs scaled as in their training.
@@ -44,6 +45,13 @@ class ModelConfig:
     temperature: float = 0.1  # InfoNCE softmax temperature on cosine similarity
     force_epsilon: float = 0.5  # |F| below this (N): no contact, direction undefined
     moment_epsilon: float = 0.02  # |M| below this (N m): no contact, direction undefined
+    # > 1: a second pair of views, the central 1/zoom of each camera image, stacked after the
+    # full ones (learn.views): more pixels on the hole for the same trunk and input size
+    zoom: float = 1.0
+
+    @property
+    def image_channels(self) -> int:
+        return IMAGE_CHANNELS * (2 if self.zoom > 1.0 else 1)
 
     def __post_init__(self) -> None:
         if self.feature_dim != FEATURE_DIM:
@@ -55,6 +63,8 @@ class ModelConfig:
         # A positive epsilon is what keeps an exact zero wrench away from 0 / 0.
         if self.force_epsilon <= 0.0 or self.moment_epsilon <= 0.0:
             raise ValueError("force_epsilon and moment_epsilon must be positive")
+        if not 1.0 <= self.zoom <= MAX_ZOOM:
+            raise ValueError(f"zoom must be in [1, {MAX_ZOOM:g}], got {self.zoom}")
 
 
 def _direction(v: torch.Tensor, epsilon: float) -> tuple[torch.Tensor, torch.Tensor]:
@@ -91,7 +101,7 @@ class InsertionNet(nn.Module):
     def __init__(self, cfg: ModelConfig | None = None):
         super().__init__()
         self.cfg = cfg = cfg or ModelConfig()
-        self.backbone = resnet18_features(IMAGE_CHANNELS)
+        self.backbone = resnet18_features(cfg.image_channels)
         self.ft_encoder = nn.Sequential(_mlp(FT_FEATURES, cfg.ft_hidden, cfg.ft_hidden), nn.ReLU(inplace=True))
         self.fusion = nn.Sequential(nn.Linear(cfg.feature_dim + cfg.ft_hidden, cfg.head_hidden), nn.ReLU(inplace=True))
         self.delta_head = _mlp(cfg.head_hidden, cfg.head_hidden, DELTA_DIM)
@@ -104,8 +114,8 @@ class InsertionNet(nn.Module):
         self.key_projection = copy.deepcopy(self.projection)
         for p in self.key_encoder_parameters():
             p.requires_grad_(False)
-        self.register_buffer("pixel_mean", torch.tensor(_MEAN * 2).view(1, IMAGE_CHANNELS, 1, 1), persistent=False)
-        self.register_buffer("pixel_std", torch.tensor(_STD * 2).view(1, IMAGE_CHANNELS, 1, 1), persistent=False)
+        self.register_buffer("pixel_mean", torch.tensor(_MEAN * (cfg.image_channels // 3)).view(1, -1, 1, 1), persistent=False)
+        self.register_buffer("pixel_std", torch.tensor(_STD * (cfg.image_channels // 3)).view(1, -1, 1, 1), persistent=False)
 
     # -- parameter groups --------------------------------------------------------------------
     def key_encoder_parameters(self) -> Iterator[nn.Parameter]:

@@ -87,6 +87,9 @@ class TrainDoc(_Doc):
     cache_mb: int = Field(2048, ge=0, description="Images up to this size are held in memory; beyond, batches are read from disk.")
     device: Literal["auto", "cpu", "cuda"] = Field("auto", description="auto: CUDA when present.")
     threads: int = Field(0, ge=0, description="CPU threads for torch (0: all cores).")
+    zoom: float = Field(1.0, ge=1, le=8, description="Above 1: the network also sees the central 1/zoom of each camera "
+                                                     "image at image_size px (collect.image_size must be at least "
+                                                     "zoom x image_size).")
     init: str | None = Field(None, min_length=1, description="Fine-tune: start from this trained network (a checkpoint.pt "
                                                              "or its train folder, relative to the working directory), "
                                                              "as train --init.")
@@ -132,6 +135,14 @@ class RecipeDoc(_Doc):
     collect: CollectDoc = Field(default_factory=CollectDoc, description="The collection's size, camera and workers (collect stage).")
     eval: EvalDoc = Field(default_factory=EvalDoc, description="What `run` evaluates, and how (one eval stage per policy).")
 
+    @model_validator(mode="after")
+    def _zoom_has_pixels(self) -> "RecipeDoc":
+        need = self.train.zoom * self.train.image_size
+        if self.train.zoom > 1 and self.collect.image_size < need:
+            raise ValueError(f"train.zoom {self.train.zoom:g} needs collect.image_size at least {need:g} px "
+                             f"(got {self.collect.image_size}): the central part would be upsampled, not seen closer")
+        return self
+
 
 @dataclass(frozen=True)
 class EvalPlan:
@@ -176,6 +187,7 @@ class TrainSettings:
     cache_mb: int = 2048
     device: str = "auto"
     threads: int = 0
+    zoom: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -205,6 +217,14 @@ class Recipe:
         return d
 
 
+def drop_default_zoom(train: dict) -> dict:
+    """A train settings dict as keys and fingerprints hash it: zoom only where it is on, so
+    that those made before the option stay valid."""
+    if train.get("zoom", 1.0) == 1.0:
+        train.pop("zoom", None)
+    return train
+
+
 def resolve_recipe(name_or_path: str | Path | None) -> Path:
     return document.resolve_file("default" if name_or_path is None else name_or_path, "recipe", "recipes", RECIPES_DIR,
                                  RecipeError)
@@ -230,7 +250,7 @@ def recipe_from_doc(doc: RecipeDoc, source: str) -> Recipe:
         LossWeights(t.loss_weights.contrastive, t.loss_weights.delta, t.loss_weights.relation),
         tuple(t.axis_weights.model_dump().values()),
         t.augment.regression, t.augment.contrastive, t.augment.erase, t.augment.random_conv,
-        t.augment.contrastive_rotation_deg, t.cache_mb, t.device, t.threads)
+        t.augment.contrastive_rotation_deg, t.cache_mb, t.device, t.threads, zoom=t.zoom)
     c = doc.collect
     v = doc.eval
     return Recipe(doc.name, doc.description, tuple(doc.tasks), doc.hold_out, train,

@@ -22,13 +22,14 @@ import torch
 import torch.nn.functional as F
 
 from insertionctl.files import BadInput, folder_lock
-from insertionctl.learn.augment import AugmentConfig, apply, contrastive_preset, regression_preset, resize, sample_params
+from insertionctl.learn.augment import (AugmentConfig, apply, contrastive_preset, network_input, regression_preset,
+                                       sample_params, views)
 from insertionctl.learn.checkpoint import CheckpointError, check_weights, load_checkpoint, save_checkpoint
 from insertionctl.learn.data import Normalization, TrainingData
 from insertionctl.learn.export import export_policy
 from insertionctl.layout import CHECKPOINT
 from insertionctl.learn.model import InsertionNet, ModelConfig
-from insertionctl.learn.recipe import Recipe
+from insertionctl.learn.recipe import Recipe, drop_default_zoom
 from insertionctl.learn.threads import use_threads
 from insertionctl.spec.fingerprint import content_hash
 
@@ -103,6 +104,7 @@ def _fingerprint(recipe: Recipe, data: TrainingData) -> str:
     train = dataclasses.asdict(recipe.train)
     for key in ("device", "threads", "cache_mb", "eval_every"):  # how, not what, is trained
         train.pop(key)
+    drop_default_zoom(train)
     return content_hash({"train": train, "datasets": data.fingerprints})
 
 
@@ -116,8 +118,11 @@ class Trainer:
         self.device = pick_device(device or t.device)
         use_threads(t.threads)
         self.data = TrainingData(dataset_paths, t.val_fraction, t.seed, t.cache_mb)
+        if t.zoom > 1 and self.data.image_size < t.zoom * t.image_size:
+            raise BadInput(f"{dataset_paths[0]}: {self.data.image_size} px images are too small for train.zoom "
+                           f"{t.zoom:g} at {t.image_size} px (need {t.zoom * t.image_size:g} px; collect.image_size)")
         torch.manual_seed(t.seed)
-        self.model_cfg = ModelConfig(image_size=t.image_size, momentum=t.momentum)
+        self.model_cfg = ModelConfig(image_size=t.image_size, momentum=t.momentum, zoom=t.zoom)
         self.model = InsertionNet(self.model_cfg).to(self.device)
         self.init = None
         if init is not None:
@@ -169,6 +174,8 @@ class Trainer:
         cfg = ck.get("model_config", {})
         if cfg.get("image_size") != self.t.image_size:
             raise CheckpointError(f"{path}: trained at {cfg.get('image_size')} px, the recipe trains at {self.t.image_size} px")
+        if cfg.get("zoom", 1.0) != self.t.zoom:
+            raise CheckpointError(f"{path}: trained with train.zoom {cfg.get('zoom', 1.0):g}, the recipe's is {self.t.zoom:g}")
         from insertionctl.robot.camera_rig import camera_from_dict
 
         # the raw resolution may differ (both are resized to image_size); the optics may not
@@ -229,6 +236,12 @@ class Trainer:
         """Smooth L1 on normalised labels, each axis weighted (recipe `axis_weights`)."""
         return (F.smooth_l1_loss(pred, target, reduction="none") * self.axis_w).mean()
 
+    def _views(self, images: torch.Tensor) -> torch.Tensor:
+        return views(images, self.t.image_size, self.t.zoom)
+
+    def _input(self, images: torch.Tensor) -> torch.Tensor:
+        return network_input(images, self.t.image_size, self.t.zoom)
+
     def train_step(self) -> dict:
         t, w = self.t, self.t.loss_weights
         dev = self.device
@@ -245,7 +258,7 @@ class Trainer:
         if (w.delta or w.relation) and len(lab_rows):
             params = sample_params(self.reg_aug, self.gen)
             g_img, g_ft, g_lab = (x.to(dev) for x in self.goal)
-            x = apply(params, torch.cat([images, g_img]))
+            x = apply(params, self._views(torch.cat([images, g_img])))
             f = self.model.features(x, torch.cat([wrench, g_ft]))
             y_all = torch.cat([b.label.to(dev), g_lab])
             li = torch.from_numpy(lab_rows).to(dev)
@@ -258,8 +271,8 @@ class Trainer:
                 losses["relation"] = self._regression_loss(pred, y_all[li] - y_all[k])
                 total = total + w.relation * losses["relation"]
         if w.contrastive:
-            va = apply(sample_params(self.con_aug, self.gen), images)
-            vb = apply(sample_params(self.con_aug, self.gen), images)
+            va = apply(sample_params(self.con_aug, self.gen), self._views(images))
+            vb = apply(sample_params(self.con_aug, self.gen), self._views(images))
             losses["contrastive"] = self.model.contrastive_loss(va, vb)
             total = total + w.contrastive * losses["contrastive"]
         self.opt.zero_grad(set_to_none=True)
@@ -294,7 +307,7 @@ class Trainer:
         for _ in range(batches):
             rows = self.pool[rng.choice(len(self.pool), size=min(self.t.batch_size, len(self.pool)), replace=False)]
             b = self.data.batch(rows)
-            self.model.features(resize(b.images.to(self.device), self.t.image_size), b.wrench.to(self.device))
+            self.model.features(self._input(b.images.to(self.device)), b.wrench.to(self.device))
         for m, mom in zip(bns, saved):
             m.momentum = mom
         # the key encoder carries copies of these buffers (momentum_update); keep it so, or
@@ -314,7 +327,7 @@ class Trainer:
         preds, truth, feats = [], [], []
         for start in range(0, len(rows), 128):
             b = self.data.batch(rows[start:start + 128])
-            x = resize(b.images.to(self.device), self.t.image_size)
+            x = self._input(b.images.to(self.device))
             f = self.model.features(x, b.wrench.to(self.device))
             feats.append(f)
             preds.append(self.model.delta_head(f).cpu().numpy())
@@ -323,7 +336,7 @@ class Trainer:
         pred = norm.denormalise(np.concatenate(preds))
         true = norm.denormalise(np.concatenate(truth))
         g_img, g_ft, g_lab = (x.to(self.device) for x in self.goal)
-        fg = self.model.features(resize(g_img, self.t.image_size), g_ft)
+        fg = self.model.features(self._input(g_img), g_ft)
         tasks = rows[:, 0]
         goal_true = norm.denormalise(g_lab.cpu().numpy())
         # relation towards the goal: Delta_i - Delta_goal, in label units

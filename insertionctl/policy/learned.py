@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from insertionctl.learn.augment import resize
+from insertionctl.learn.augment import network_input
 from insertionctl.files import artifact_file
 from insertionctl.learn.checkpoint import CheckpointError, check_weights, load_checkpoint
 from insertionctl.learn.threads import use_threads
@@ -69,7 +69,7 @@ class LearnedModel:
     def _inputs(self, obs: Observation) -> tuple[torch.Tensor, torch.Tensor]:
         images = stack_images(obs.left[None], obs.right[None]).to(self.device)
         wrench = torch.tensor(np.r_[obs.wrench.force, obs.wrench.moment][None], dtype=torch.float32, device=self.device)
-        return resize(images, self.cfg.image_size), wrench
+        return network_input(images, self.cfg.image_size, self.cfg.zoom), wrench
 
     @torch.inference_mode()
     def features(self, obs: Observation) -> torch.Tensor:
