@@ -204,15 +204,36 @@ def _init_key(recipe: Recipe) -> dict:
     return {"fingerprint": ck.get("fingerprint"), "step": ck["step"]}
 
 
-def _mark_done(stage: Stage, spec: TaskSpec, recipe: Recipe, started: float, extra: dict) -> None:
+def _mark_done(stage: Stage, spec: TaskSpec, recipe: Recipe, started: float, extra: dict, earlier: dict) -> None:
     write_json(stage.folder / "resolved_spec.json", spec_dict(spec))
     write_json(stage.folder / "recipe.json", recipe.as_dict())
-    write_json(stage.folder / "stage.json", {"stage": stage.name, "settings": stage.settings, "seconds": time.time() - started,
+    # seconds: every run that worked on this stage, so a resumed stage's time is its whole cost
+    timing = {"seconds": time.time() - started + earlier["seconds"]}
+    if earlier["runs"]:
+        timing.update(runs=earlier["runs"] + 1, seconds_known=earlier["known"])
+    write_json(stage.folder / "stage.json", {"stage": stage.name, "settings": stage.settings, **timing,
                                               **extra, "code": code_version(), "key": stage.key})
     (stage.folder / STARTED).unlink(missing_ok=True)
 
 
-def _prepare_folder(stage: Stage) -> None:
+def _earlier_runs(stage: Stage) -> dict:
+    """The time the interrupted runs of a resumed stage spent on it, each counted from its
+    STARTED record's time to its last write into the folder (so at least what it cost). A
+    record from before start times were kept counts as a run of unknown length (known: False)."""
+    none = {"seconds": 0.0, "runs": 0, "known": True}
+    if stage.status != "resume":
+        return none
+    try:
+        rec = json.loads((stage.folder / STARTED).read_text())
+    except (OSError, json.JSONDecodeError):
+        return none
+    last = max((p.stat().st_mtime for p in stage.folder.rglob("*") if p.is_file() and p.name != STARTED), default=None)
+    known = bool(rec.get("known", True)) and "started" in rec and last is not None
+    seconds = float(rec.get("earlier_s", 0.0)) + (max(0.0, last - rec["started"]) if known else 0.0)
+    return {"seconds": seconds, "runs": int(rec.get("runs", 1)), "known": known}
+
+
+def _prepare_folder(stage: Stage, earlier: dict) -> None:
     """Keep what an interrupted run of this very stage left (the stage commands resume it:
     collect from its shards, train from its checkpoint, eval from its trials); anything else
     in the folder was made from other inputs, or is forced, and goes."""
@@ -222,7 +243,9 @@ def _prepare_folder(stage: Stage) -> None:
         # not from under a `collect`/`train`/`eval` another process runs into this folder
         with folder_lock(stage.folder):
             shutil.rmtree(stage.folder)
-    write_json(stage.folder / STARTED, {"stage": stage.name, "key": stage.key})
+    write_json(stage.folder / STARTED, {"stage": stage.name, "key": stage.key, "started": time.time(),
+                                         "earlier_s": earlier["seconds"], "runs": earlier["runs"] + 1,
+                                         "known": earlier["known"]})
 
 
 @dataclass(frozen=True)
@@ -321,9 +344,10 @@ def run_stage(s: Stage, ctx: RunContext, console, prefix: str = "") -> dict:
     started = time.time()
     if s.status == "reuse":
         return {"stage": s.name, "status": "reused", "seconds": 0.0}
-    _prepare_folder(s)
+    earlier = _earlier_runs(s)
+    _prepare_folder(s, earlier)
     extra = STAGE_KINDS[s.kind].run(s, ctx)
-    _mark_done(s, s.spec or ctx.spec, ctx.recipe, started, extra)
+    _mark_done(s, s.spec or ctx.spec, ctx.recipe, started, extra, earlier)
     console.print(f"{prefix}{s.name}: done in {time.time() - started:.0f} s")
     return {"stage": s.name, "status": "ran", "seconds": time.time() - started, **extra}
 

@@ -346,6 +346,8 @@ def test_run_interrupted_in_collect_then_in_train_resumes_to_a_clean_run(tmp_pat
     assert lines[-1].startswith("interrupted") and "Traceback" not in text, text[-2000:]
     kept = {p.name: p.stat().st_mtime_ns for p in shards.glob("*.npz")}
     assert len(kept) >= 2 and not (b / "collect" / "stage.json").exists()
+    collect_began = json.loads((b / "collect" / "stage.started.json").read_text())["started"]
+    collect_worked = max(kept.values()) / 1e9 - collect_began
     # Ctrl-C while training, after its first checkpoint: the collect stage resumed, not redone
     text = signal_when(cmd(b), lambda: (b / "train" / "checkpoint.pt").exists(), "a checkpoint", root, signal.SIGINT,
                        logs=tmp_path)
@@ -354,6 +356,8 @@ def test_run_interrupted_in_collect_then_in_train_resumes_to_a_clean_run(tmp_pat
     assert (b / "collect" / "stage.json").exists() and not (b / "train" / "stage.json").exists()
     step = load_checkpoint(b / "train")["step"]
     assert 2 <= step < 8
+    train_worked = (b / "train" / "checkpoint.pt").stat().st_mtime - \
+        json.loads((b / "train" / "stage.started.json").read_text())["started"]
     # the plan says what it will do, then the run finishes
     dry = _run(cmd(b) + ["--dry-run"], root)
     status = {line.split("│")[1].strip(): line.split("│")[2].strip() for line in dry.stdout.splitlines()
@@ -367,3 +371,9 @@ def test_run_interrupted_in_collect_then_in_train_resumes_to_a_clean_run(tmp_pat
     assert wa["step"] == wb["step"] == 8
     assert [k for k in wa["model"] if not torch.allclose(wa["model"][k].double(), wb["model"][k].double(), atol=1e-6)] == []
     assert json.loads((b / "eval" / "oracle" / "summary.json").read_text())["successes"] == 1
+    # each stage's time is that of both runs that worked on it, not only the one that finished it
+    for stage, worked in (("collect", collect_worked), ("train", train_worked)):
+        done_json = json.loads((b / stage / "stage.json").read_text())
+        assert done_json["runs"] == 2 and done_json["seconds_known"] is True, done_json
+        assert done_json["seconds"] > worked > 0, (stage, done_json["seconds"], worked)
+    assert "runs" not in json.loads((a / "train" / "stage.json").read_text())  # a clean run says nothing more
