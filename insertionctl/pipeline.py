@@ -23,7 +23,7 @@ from insertionctl.code_version import code_version
 from insertionctl.executor import Executor
 from insertionctl.files import BadInput, folder_lock, write_json
 from insertionctl.layout import DATASET, POLICY, RunLayout
-from insertionctl.learn.recipe import Recipe, drop_default_zoom
+from insertionctl.learn.recipe import Recipe, drop_options_at_default
 from insertionctl.spec.fingerprint import content_hash, scene_hash, spec_dict, spec_hash
 from insertionctl.spec.task import TaskSpec
 
@@ -167,7 +167,7 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
             settings.pop(k, None)
         train_settings = settings.get("train")
         if train_settings:  # how a stage runs (threads, device) does not change what it makes
-            settings["train"] = drop_default_zoom({k: v for k, v in train_settings.items()
+            settings["train"] = drop_options_at_default({k: v for k, v in train_settings.items()
                                                    if k not in ("device", "threads", "cache_mb")})
         # a stage that reads other stages depends on the run's spec only through them, so a
         # held-out task's edits do not retrain a network that never saw its data

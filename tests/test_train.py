@@ -365,3 +365,54 @@ def test_zoom_on_images_too_small_for_it_is_one_line(dataset, tmp_path):
 
     with pytest.raises(BadInput, match=r"too small for train.zoom 4 at 16 px \(need 64 px"):
         Trainer(_recipe(image_size=IMAGE // 2, zoom=4.0), [dataset], tmp_path / "z")
+
+
+# ------------------------------------------------------------------ output calibration
+def test_calibration_keeps_the_weights_and_removes_the_heads_mean_error(dataset, tmp_path):
+    """train.calibrate changes nothing that is trained; it keeps what the heads miss on average
+    on un-augmented training images, and the deployed policy adds it back."""
+    from insertionctl.learn.export import load_policy
+    from insertionctl.policy.learned import LearnedModel
+    from insertionctl.robot.interface import Observation, Wrench
+    from insertionctl.pose import Pose
+
+    plain = Trainer(_recipe(steps=6, eval_every=6, threads=1), [dataset], tmp_path / "plain")
+    plain.fit()
+    cal = Trainer(_recipe(steps=6, eval_every=6, threads=1, calibrate=True), [dataset], tmp_path / "cal")
+    cal.fit()
+    wa, wb = plain.model.state_dict(), cal.model.state_dict()
+    assert [k for k in wa if not torch.equal(wa[k], wb[k])] == []
+    assert "output_offset" not in load_checkpoint(tmp_path / "plain") and "delta_offset" not in plain.validation
+    offset = load_checkpoint(tmp_path / "cal")["output_offset"]
+    assert load_policy(tmp_path / "cal")["output_offset"] == offset
+    # six steps leave a large mean error, and the offset is exactly it, on the rows it was taken from
+    rows = cal.data.train[np.sort(np.random.default_rng(cal.t.seed + 2).choice(len(cal.data.train),
+                                                                             size=min(1024, len(cal.data.train)),
+                                                                             replace=False))]
+    cal.model.eval()
+    with torch.no_grad():
+        b = cal.data.batch(rows)
+        miss = (b.label - cal.model.delta_head(cal.model.features(cal._input(b.images), b.wrench))).mean(0).numpy()
+    assert np.abs(miss).max() > 0.05
+    assert np.allclose(offset["delta"], miss, atol=1e-5)
+    assert set(cal.validation["delta_offset"]) == {"x", "y", "z", "rx", "ry", "rz"}
+    # the policy of the calibrated network answers the plain one's plus the offset, in metres and radians
+    b = cal.data.batch(np.array([[0, 1]]))
+    img = (b.images[0].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    obs = Observation(img[..., :3].copy(), img[..., 3:].copy(), Wrench(b.wrench[0, :3].numpy(), b.wrench[0, 3:].numpy()),
+                      Pose.identity(), 0.0)
+    shift = LearnedModel(tmp_path / "cal").delta(obs) - LearnedModel(tmp_path / "plain").delta(obs)
+    assert np.allclose(shift, np.asarray(offset["delta"]) * cal.data.norm.std, atol=1e-6)
+
+
+def test_a_policy_with_a_malformed_offset_is_one_line(dataset, tmp_path):
+    from insertionctl.learn.checkpoint import CheckpointError
+    from insertionctl.policy.learned import LearnedModel
+
+    Trainer(_recipe(steps=2, eval_every=2, threads=1, calibrate=True), [dataset], tmp_path / "c").fit()
+    manifest = tmp_path / "c" / "policy.json"
+    doc = json.loads(manifest.read_text())
+    doc["output_offset"]["delta"] = [0.0, 1.0]
+    manifest.write_text(json.dumps(doc))
+    with pytest.raises(CheckpointError, match="output_offset"):
+        LearnedModel(manifest)

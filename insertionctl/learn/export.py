@@ -44,6 +44,7 @@ def export_policy(checkpoint: dict, folder: Path) -> Path:
         "format": FORMAT, "version": VERSION, "weights": WEIGHTS, "step": checkpoint["step"],
         "model_config": checkpoint["model_config"], "normalization": checkpoint["normalization"],
         "camera": checkpoint.get("camera", {}), "goals": sorted(goals),
+        **({"output_offset": checkpoint["output_offset"]} if "output_offset" in checkpoint else {}),
         "datasets": [{k: d.get(k) for k in ("task", "spec_hash", "fingerprint")} for d in checkpoint["datasets"]],
         "recipe": checkpoint["recipe"].get("name") if isinstance(checkpoint.get("recipe"), dict) else None,
     }

@@ -90,6 +90,8 @@ class TrainDoc(_Doc):
     zoom: float = Field(1.0, ge=1, le=8, description="Above 1: the network also sees the central 1/zoom of each camera "
                                                      "image at image_size px (collect.image_size must be at least "
                                                      "zoom x image_size).")
+    calibrate: bool = Field(False, description="Keep the heads' mean error on un-augmented training images as an "
+                                               "offset the policy adds.")
     init: str | None = Field(None, min_length=1, description="Fine-tune: start from this trained network (a checkpoint.pt "
                                                              "or its train folder, relative to the working directory), "
                                                              "as train --init.")
@@ -188,6 +190,7 @@ class TrainSettings:
     device: str = "auto"
     threads: int = 0
     zoom: float = 1.0
+    calibrate: bool = False
 
 
 @dataclass(frozen=True)
@@ -217,11 +220,13 @@ class Recipe:
         return d
 
 
-def drop_default_zoom(train: dict) -> dict:
-    """A train settings dict as keys and fingerprints hash it: zoom only where it is on, so
-    that those made before the option stay valid."""
+def drop_options_at_default(train: dict) -> dict:
+    """A train settings dict as keys and fingerprints hash it: zoom and calibrate only where
+    they are on, so that those made before the options stay valid."""
     if train.get("zoom", 1.0) == 1.0:
         train.pop("zoom", None)
+    if not train.get("calibrate", False):
+        train.pop("calibrate", None)
     return train
 
 
@@ -250,7 +255,7 @@ def recipe_from_doc(doc: RecipeDoc, source: str) -> Recipe:
         LossWeights(t.loss_weights.contrastive, t.loss_weights.delta, t.loss_weights.relation),
         tuple(t.axis_weights.model_dump().values()),
         t.augment.regression, t.augment.contrastive, t.augment.erase, t.augment.random_conv,
-        t.augment.contrastive_rotation_deg, t.cache_mb, t.device, t.threads, zoom=t.zoom)
+        t.augment.contrastive_rotation_deg, t.cache_mb, t.device, t.threads, zoom=t.zoom, calibrate=t.calibrate)
     c = doc.collect
     v = doc.eval
     return Recipe(doc.name, doc.description, tuple(doc.tasks), doc.hold_out, train,

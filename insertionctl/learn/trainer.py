@@ -29,7 +29,7 @@ from insertionctl.learn.data import Normalization, TrainingData
 from insertionctl.learn.export import export_policy
 from insertionctl.layout import CHECKPOINT
 from insertionctl.learn.model import InsertionNet, ModelConfig
-from insertionctl.learn.recipe import Recipe, drop_default_zoom
+from insertionctl.learn.recipe import Recipe, drop_options_at_default
 from insertionctl.learn.threads import use_threads
 from insertionctl.spec.fingerprint import content_hash
 
@@ -104,7 +104,7 @@ def _fingerprint(recipe: Recipe, data: TrainingData) -> str:
     train = dataclasses.asdict(recipe.train)
     for key in ("device", "threads", "cache_mb", "eval_every"):  # how, not what, is trained
         train.pop(key)
-    drop_default_zoom(train)
+    drop_options_at_default(train)
     return content_hash({"train": train, "datasets": data.fingerprints})
 
 
@@ -141,6 +141,7 @@ class Trainer:
         self.goal = self.data.goal_batch()
         self.pool = np.concatenate([self.data.train, self.data.unlabeled])
         self.validation: dict = {}
+        self.offsets: dict | None = None  # train.calibrate: what the heads miss on average (normalised units)
 
     # ------------------------------------------------------------------ state
     def _payload(self) -> dict:
@@ -151,6 +152,7 @@ class Trainer:
             "model_config": dataclasses.asdict(self.model_cfg),
             "camera": json.loads(self.data.datasets[0].attrs["cameras_json"])["config"],
             "normalization": self.data.norm.to_dict(),
+            **({"output_offset": self.offsets} if self.offsets is not None else {}),
             "recipe": self.recipe.as_dict(),
             "fingerprint": self.fingerprint,
             "datasets": [{"path": self._recorded(ds.path), "task": task, "spec_hash": ds.attrs.get("spec_hash"), "fingerprint": fp}
@@ -205,6 +207,7 @@ class Trainer:
         self.gen.set_state(ck["generator"])
         self.history = json.loads(ck["history"])
         self.validation = json.loads(ck["validation"])
+        self.offsets = ck.get("output_offset")
         return self.step
 
     def save(self) -> None:
@@ -317,6 +320,40 @@ class Trainer:
         self.model.eval()
 
     @torch.no_grad()
+    def calibrate_outputs(self, rows: int = 1024) -> None:
+        """train.calibrate: the mean error of the Delta head, and of the Relation head towards
+        the goal, on un-augmented training images, kept as offsets the policy adds.
+
+        Trained on augmented images, the heads are off by a steady amount on the plain images
+        the policy sees, the same sign over a task's whole workspace. In closed loop the plug
+        then settles that far from the hole, however small the error's spread
+        (docs/decisions/0023-output-calibration.md). The weights do not change, so training
+        and its resume do not either."""
+        if not self.t.calibrate:
+            self.offsets = None
+            return
+        self.model.eval()
+        rng = np.random.default_rng(self.t.seed + 2)
+        pick = self.data.train[np.sort(rng.choice(len(self.data.train), size=min(rows, len(self.data.train)),
+                                                  replace=False))]
+        g_img, g_ft, g_lab = (x.to(self.device) for x in self.goal)
+        fg = self.model.features(self._input(g_img), g_ft)
+        miss_delta, miss_rel = [], []
+        for start in range(0, len(pick), 128):
+            part = pick[start:start + 128]
+            b = self.data.batch(part)
+            f = self.model.features(self._input(b.images.to(self.device)), b.wrench.to(self.device))
+            y = b.label.to(self.device)
+            task = torch.from_numpy(part[:, 0]).to(self.device)
+            miss_delta.append(y - self.model.delta_head(f))
+            miss_rel.append((y - g_lab[task]) - self.model.relation_from_features(f, fg[task]))
+        self.offsets = {"delta": torch.cat(miss_delta).mean(0).cpu().tolist(),
+                        "relation": torch.cat(miss_rel).mean(0).cpu().tolist()}
+
+    def _offset(self, head: str) -> np.ndarray:
+        return np.zeros(6) if self.offsets is None else np.asarray(self.offsets[head], dtype=float)
+
+    @torch.no_grad()
     def evaluate(self, rows: np.ndarray | None = None) -> dict:
         """Median absolute error per axis (mm, deg) on held-out rows, beside predict-the-mean."""
         rows = self.data.val if rows is None else rows
@@ -333,14 +370,15 @@ class Trainer:
             preds.append(self.model.delta_head(f).cpu().numpy())
             truth.append(b.label.numpy())
         f = torch.cat(feats)
-        pred = norm.denormalise(np.concatenate(preds))
+        pred = norm.denormalise(np.concatenate(preds) + self._offset("delta"))
         true = norm.denormalise(np.concatenate(truth))
         g_img, g_ft, g_lab = (x.to(self.device) for x in self.goal)
         fg = self.model.features(self._input(g_img), g_ft)
         tasks = rows[:, 0]
         goal_true = norm.denormalise(g_lab.cpu().numpy())
         # relation towards the goal: Delta_i - Delta_goal, in label units
-        rel_goal = self.model.relation_from_features(f, fg[torch.from_numpy(tasks).to(self.device)]).cpu().numpy() * norm.std
+        rel_goal = (self.model.relation_from_features(f, fg[torch.from_numpy(tasks).to(self.device)]).cpu().numpy()
+                    + self._offset("relation")) * norm.std
         rel_goal_true = true - goal_true[tasks]
         # relation between two held-out samples of the same task
         perm = np.random.default_rng(0).permutation(len(rows))
@@ -361,6 +399,8 @@ class Trainer:
             "relation_pairs_baseline": med(-rel_pair_true),
             "units": dict(zip(AXES, UNITS)),
         }
+        if self.offsets is not None:  # what calibration adds to Delta, mm and deg as the errors
+            report["delta_offset"] = {a: float(self._offset("delta")[i] * norm.std[i] * SCALE[i]) for i, a in enumerate(AXES)}
         report["delta_ratio_to_baseline"] = {a: report["delta"][a] / max(report["delta_mean_baseline"][a], 1e-12) for a in AXES}
         if len(self.data.tasks) > 1:
             # pooled medians hide a task the network has not learned (say, one whose yaw is
@@ -388,12 +428,14 @@ class Trainer:
                     on_step(row)
                 if self.step % self.t.eval_every == 0 or self.step == self.t.steps:
                     self.recalibrate()
+                    self.calibrate_outputs()
                     self.validation = self.evaluate()
                     self.validation["step"] = self.step
                     self.save()
                     write_reports(self.out, self.history, self.validation)
         except KeyboardInterrupt:
             self.recalibrate()
+            self.calibrate_outputs()
             self.save()
             write_reports(self.out, self.history, self.validation)
             raise
@@ -445,6 +487,8 @@ def validation_table(v: dict) -> str:
 
     text = f"Held-out samples: {v.get('samples')} (step {v.get('step')})\n\n" + head("median abs error")
     text += "".join(line(name, (f"{v[key][a]:.2f}" for a in AXES)) for name, key in rows if key in v)
+    if "delta_offset" in v:  # train.calibrate: already inside the rows above
+        text += "\nCalibration offset added to Delta\n\n" + head("offset") + line("Delta", (f"{v['delta_offset'][a]:+.2f}" for a in AXES))
     if v.get("per_task"):
         text += "\nDelta per task (mean baseline in brackets)\n\n" + head("task (samples)")
         text += "".join(line(f"{t['task']} ({t['samples']})",

@@ -46,6 +46,14 @@ class LearnedModel:
         self.model.load_state_dict({k: v.to(self.device) for k, v in ck["model"].items()}, strict=path.name != MANIFEST)
         self.model.eval()
         self.norm = Normalization.from_dict(ck["normalization"])
+        # train.calibrate's offsets (normalised units); a network trained without them adds nothing
+        offset = ck.get("output_offset") or {}
+        try:
+            self.offset = {head: np.asarray(offset.get(head, np.zeros(6)), dtype=np.float32) for head in ("delta", "relation")}
+        except (AttributeError, TypeError, ValueError):
+            self.offset = {}
+        if len(self.offset) != 2 or any(v.shape != (6,) or not np.isfinite(v).all() for v in self.offset.values()):
+            raise CheckpointError(f"{self.path}: 'output_offset' must hold six finite numbers per head")
         self.camera = ck.get("camera", {})
         self.tasks = [d["task"] for d in ck["datasets"]]
         self.camera_config()  # a camera this version cannot render is refused now, not mid-run
@@ -79,14 +87,14 @@ class LearnedModel:
     def delta(self, obs: Observation) -> np.ndarray:
         """The correction Delta (m, rad) predicted from one observation."""
         out = self.model.delta_head(self.features(obs))[0].cpu().numpy()
-        return self.norm.denormalise(out)
+        return self.norm.denormalise(out + self.offset["delta"])
 
     @torch.inference_mode()
     def relation(self, obs: Observation, goal_features: torch.Tensor) -> np.ndarray:
         """Delta_obs - Delta_goal (m, rad): with the goal at L_final, the correction itself."""
         f = self.features(obs)
         out = self.model.relation_from_features(f, goal_features)[0].cpu().numpy()
-        return out * self.norm.std
+        return (out + self.offset["relation"]) * self.norm.std
 
 
 def delta_corrector(model: LearnedModel):
