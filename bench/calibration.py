@@ -13,7 +13,6 @@ mean time and peak force, and how the failures ended (`evaluate.failures`).
 
 from __future__ import annotations
 
-import argparse
 import json
 import shlex
 import subprocess
@@ -23,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench.contact_step import cells, evaluate, task_file  # noqa: E402
+from bench.contact_step import cells, evaluate, network_args, task_file, write_table  # noqa: E402
 
 AXES = (("x", "mm"), ("y", "mm"), ("rz", "deg"))
 
@@ -41,18 +40,8 @@ def held_out(train: Path) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=Path, nargs="+", default=[Path("runs/bench"), Path("runs/heldout")])
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--tasks", default=None, help="a,b: these tasks (default: every task with a network in RUNS)")
-    ap.add_argument("--trials", type=int, default=200)
-    ap.add_argument("--out", type=Path, default=Path("runs/calibration"))
-    ap.add_argument("--page", type=Path, default=None)
-    args = ap.parse_args()
+    args, runs, tasks = network_args(__doc__, [Path("runs/bench"), Path("runs/heldout")], Path("runs/calibration"))
     seed = f"seed{args.seed}"
-    runs = {p.parents[2].name: p.parents[3] for root in args.runs
-            for p in sorted(root.glob(f"*/{seed}/train/policy.json"))}
-    tasks = args.tasks.split(",") if args.tasks else sorted(runs)
     head = ["task", "held-out x / y (mm), yaw (deg): before", "after", "offset added",
             "before: success", "time (s)", "peak force (N)", "failures",
             "after: success", "time (s)", "peak force (N)", "failures"]
@@ -69,11 +58,7 @@ def main() -> None:
         err = [" / ".join(f"{v[key][a]:.2f}" for a, _ in AXES) for v, key in ((v0, "delta"), (v1, "delta"))]
         offset = " / ".join(f"{v1['delta_offset'][a]:+.2f}" for a, _ in AXES)
         lines.append("| " + " | ".join([task, *err, offset, *cells(before), *cells(after)]) + " |")
-    table = "\n".join(lines) + "\n"
-    print(table)
-    if args.page:
-        command = "PYTHONPATH=. python bench/calibration.py " + shlex.join(sys.argv[1:])
-        args.page.write_text(f"# Output calibration, before and after\n\nRegenerate this file: `{command}`\n\n{table}")
+    write_table(lines, args.page, "Output calibration, before and after")
 
 
 if __name__ == "__main__":

@@ -74,19 +74,25 @@ def cells(folder: Path) -> list[str]:
     return [f"{s['successes']}/{s['trials']}", num(s.get("time_mean_s")), num(s.get("peak_force_mean_n"), ".1f"), modes]
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=Path, nargs="+", default=[Path("runs/bench")], help="run folders holding TASK/seedS")
+def network_args(doc: str, runs: list[Path], out: Path) -> tuple[argparse.Namespace, dict, list[str]]:
+    """The options of a script that compares each trained network of some run folders with a
+    variant of itself: (args, {task: run root}, the tasks to compare)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--runs", type=Path, nargs="+", default=runs, help="run folders holding TASK/seedS")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tasks", default=None, help="a,b: these tasks (default: every task with a network in RUNS)")
     ap.add_argument("--trials", type=int, default=200)
-    ap.add_argument("--out", type=Path, default=Path("runs/contact_step"))
+    ap.add_argument("--out", type=Path, default=out)
     ap.add_argument("--page", type=Path, default=None)
     args = ap.parse_args()
+    found = {p.parents[2].name: p.parents[3] for root in args.runs
+             for p in sorted(root.glob(f"*/seed{args.seed}/train/policy.json"))}
+    return args, found, args.tasks.split(",") if args.tasks else list(found)
+
+
+def main() -> None:
+    args, runs, tasks = network_args(__doc__, [Path("runs/bench")], Path("runs/contact_step"))
     seed = f"seed{args.seed}"
-    runs = {p.parents[2].name: p.parents[3] for root in args.runs
-            for p in sorted(root.glob(f"*/{seed}/train/policy.json"))}
-    tasks = args.tasks.split(",") if args.tasks else list(runs)
     head = ["task", "policy", "off: success", "off: time (s)", "off: peak force (N)", "off: failures",
             "on: success", "on: time (s)", "on: peak force (N)", "on: failures"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -99,11 +105,16 @@ def main() -> None:
         if not (on / "summary.json").is_file() or stepless(on):
             on = evaluate(str(task_file(task)), policy, run / "train", args.trials, args.out / task / "on")
         lines.append("| " + " | ".join([task, policy, *cells(off), *cells(on)]) + " |")
+    write_table(lines, args.page, "The contact step, off and on")
+
+
+def write_table(lines: list[str], page: Path | None, title: str) -> None:
+    """Print the table, and with a page, write it there headed by the command that made it."""
     table = "\n".join(lines) + "\n"
     print(table)
-    if args.page:
-        command = "PYTHONPATH=. python bench/contact_step.py " + shlex.join(sys.argv[1:])
-        args.page.write_text(f"# The contact step, off and on\n\nRegenerate this file: `{command}`\n\n{table}")
+    if page:
+        command = f"PYTHONPATH=. python bench/{Path(sys.argv[0]).name} " + shlex.join(sys.argv[1:])
+        page.write_text(f"# {title}\n\nRegenerate this file: `{command}`\n\n{table}")
 
 
 if __name__ == "__main__":
