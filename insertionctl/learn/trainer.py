@@ -325,10 +325,9 @@ class Trainer:
         the goal, on un-augmented training images, kept as offsets the policy adds.
 
         Trained on augmented images, the heads are off by a steady amount on the plain images
-        the policy sees, the same sign over a task's whole workspace. In closed loop the plug
-        then settles that far from the hole, however small the error's spread
-        (docs/decisions/0023-output-calibration.md). The weights do not change, so training
-        and its resume do not either."""
+        the policy sees, and in closed loop the plug settles that far from the hole, however
+        small the error's spread (docs/decisions/0023-output-calibration.md). The weights do
+        not change, so training and its resume do not either."""
         if not self.t.calibrate:
             self.offsets = None
             return
