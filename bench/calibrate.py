@@ -35,8 +35,10 @@ def main() -> None:
     recipe = load_recipe(resolve_recipe(a.recipe))
     ck = load_checkpoint(a.train / "checkpoint.pt")
     trained = ck["recipe"]["train"]
-    recipe = dataclasses.replace(recipe, train=dataclasses.replace(recipe.train, seed=trained["seed"],
-                                                                   zoom=trained.get("zoom", 1.0), calibrate=True))
+    # what decides the rows and the input: the network's own, whatever the named recipe says
+    recipe = dataclasses.replace(recipe, train=dataclasses.replace(
+        recipe.train, seed=trained["seed"], image_size=trained["image_size"], val_fraction=trained["val_fraction"],
+        zoom=trained.get("zoom", 1.0), calibrate=True))
     dataset = a.dataset or a.train.parent / "collect" / "dataset.h5"
     tr = Trainer(recipe, [dataset], a.out)
     if ck["normalization"] != tr.data.norm.to_dict():
