@@ -35,7 +35,9 @@ class Stage:
     settings: dict
     needs: list[str] = field(default_factory=list)
     key: str = ""
-    status: str = ""  # reuse | run | resume (an interrupted run of the same key) | stale | forced
+    # reuse | run | resume (an interrupted run of the same key) | stale | forced | recalibrate (a
+    # finished train stage that differs only in train.calibrate: its weights stay, its offsets are redone)
+    status: str = ""
     spec: TaskSpec | None = None  # the task a collect stage collects, or an eval stage runs under (default: the run's)
 
     @property
@@ -177,19 +179,31 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
             own = spec_hash(s.spec or spec)
         else:
             own = scene_hash(s.spec) if s.spec is not None else (None if s.name == "train" else spec_hash(spec))
-        s.key = content_hash({"spec": own, "stage": s.name, "settings": settings,
-                              "needs": [keys[n] for n in s.needs]})
+        needs = [keys[n] for n in s.needs]
+        s.key = content_hash({"spec": own, "stage": s.name, "settings": settings, "needs": needs})
         keys[s.name] = s.key
         upstream = any(n in stale for n in s.needs)
         if s.name in force or s.kind in force:
             s.status = "forced"
         elif upstream or s.done_key() != s.key:
             s.status = "stale" if s.done_key() else "resume" if s.started_key() == s.key else "run"
+            if s.status == "stale" and not upstream and train_settings is not None and \
+                    s.done_key() == content_hash({"spec": own, "stage": s.name, "needs": needs,
+                                                  "settings": {**settings, "train": _calibrate_flipped(settings["train"])}}):
+                s.status = "recalibrate"  # the same weights: the trainer only redoes the offsets
         else:
             s.status = "reuse"
         if s.status != "reuse":
             stale.add(s.name)
     return stages
+
+
+def _calibrate_flipped(train: dict) -> dict:
+    """Train settings as keyed, with train.calibrate the other way round."""
+    flipped = dict(train)
+    if flipped.pop("calibrate", False) is False:
+        flipped["calibrate"] = True
+    return flipped
 
 
 def _init_key(recipe: Recipe) -> dict:
@@ -221,6 +235,13 @@ def _earlier_runs(stage: Stage) -> dict:
     STARTED record's time to its last write into the folder (so at least what it cost). A
     record from before start times were kept counts as a run of unknown length (known: False)."""
     none = {"seconds": 0.0, "runs": 0, "known": True}
+    if stage.status == "recalibrate":  # the training that made its weights is part of its cost
+        try:
+            done = json.loads((stage.folder / "stage.json").read_text())
+        except (OSError, json.JSONDecodeError):
+            return none
+        return {"seconds": float(done.get("seconds", 0.0)), "runs": int(done.get("runs", 1)),
+                "known": bool(done.get("seconds_known", True))}
     if stage.status != "resume":
         return none
     try:
@@ -239,7 +260,7 @@ def _prepare_folder(stage: Stage, earlier: dict) -> None:
     in the folder was made from other inputs, or is forced, and goes."""
     import shutil
 
-    if stage.folder.exists() and stage.status != "resume":
+    if stage.folder.exists() and stage.status not in ("resume", "recalibrate"):
         # not from under a `collect`/`train`/`eval` another process runs into this folder
         with folder_lock(stage.folder):
             shutil.rmtree(stage.folder)

@@ -101,3 +101,43 @@ def test_train_init_changes_the_training_key_and_what_depends_on_it_only(tmp_pat
     assert [n for n in plain if plain[n] != first[n]] == ["train", "eval:delta"]
     base("retrained")  # another base network is another start
     assert {s.name: s.key for s in plan(spec, tuned, tmp_path / "run")}["train"] != first["train"]
+
+
+def test_turning_calibrate_on_over_a_finished_training_keeps_its_weights_and_reruns_what_reads_it(tmp_path):
+    """train.calibrate changes the train key (the policy differs) but not the weights, so `run`
+    recalibrates the finished network in place instead of training it again; the evaluations
+    that read it run again, and the stage's time still counts the training."""
+    import dataclasses
+
+    import torch
+
+    from insertionctl.learn.checkpoint import load_checkpoint
+
+    spec = load_task(resolve_task("square_peg"))
+    plain = _recipe(tmp_path, eval_="eval: {policies: [delta, oracle], trials: 1, record: 0}\n")
+    cal = dataclasses.replace(plain, train=dataclasses.replace(plain.train, calibrate=True))
+    quiet = Console(file=open(os.devnull, "w"))
+
+    def run(recipe):
+        stages = plan(spec, recipe, tmp_path / "run")
+        execute(spec, recipe, stages, quiet, lambda label, total: stage_progress(label, total, quiet))
+        return stages
+
+    first = run(plain)
+    train = first[1].folder
+    trained, done = load_checkpoint(train), json.loads((train / "stage.json").read_text())
+    assert "output_offset" not in trained
+    assert [s.status for s in plan(spec, cal, tmp_path / "run")] == ["reuse", "recalibrate", "stale", "reuse"]
+    second = run(cal)
+    ck, now = load_checkpoint(train), json.loads((train / "stage.json").read_text())
+    assert ck["step"] == trained["step"] and ck["history"] == trained["history"]
+    assert [k for k in ck["model"] if not torch.equal(ck["model"][k], trained["model"][k])] == []
+    assert len(ck["output_offset"]["delta"]) == 6
+    assert now["key"] == second[1].key != done["key"] and now["seconds"] >= done["seconds"]
+    assert json.loads((second[2].folder / "stage.json").read_text())["key"] == second[2].key
+    assert [s.status for s in plan(spec, cal, tmp_path / "run")] == ["reuse"] * 4
+    # and back: the plain network's key again, with no offsets
+    assert [s.status for s in plan(spec, plain, tmp_path / "run")][:2] == ["reuse", "recalibrate"]
+    back = run(plain)
+    assert json.loads((train / "stage.json").read_text())["key"] == back[1].key == first[1].key
+    assert "output_offset" not in load_checkpoint(train)

@@ -405,6 +405,31 @@ def test_calibration_keeps_the_weights_and_removes_the_heads_mean_error(dataset,
     assert np.allclose(shift, np.asarray(offset["delta"]) * cal.data.norm.std, atol=1e-6)
 
 
+def test_a_finished_network_resumed_with_calibrate_flipped_is_its_other_self(dataset, tmp_path):
+    """Turning train.calibrate on (or off) over a finished training redoes only the offsets:
+    no step is trained, and the result is the file training with the option from the start makes."""
+    from insertionctl.learn.trainer import TrainConfig, prepare_training
+
+    Trainer(_recipe(steps=4, eval_every=4, threads=1, calibrate=True), [dataset], tmp_path / "direct").fit()
+    folder = tmp_path / "flipped"
+    Trainer(_recipe(steps=4, eval_every=4, threads=1), [dataset], folder).fit()
+    plain = load_checkpoint(folder)
+    for calibrate in (True, False):
+        steps = []
+        tr = prepare_training(TrainConfig(_recipe(steps=4, eval_every=4, threads=1, calibrate=calibrate), (dataset,), folder))
+        tr.fit(steps.append)
+        ck = load_checkpoint(folder)
+        assert steps == [] and ck["step"] == 4 and ck["history"] == plain["history"]
+        assert [k for k in plain["model"] if not torch.equal(plain["model"][k], ck["model"][k])] == []
+        if calibrate:
+            assert ck["output_offset"] == load_checkpoint(tmp_path / "direct")["output_offset"]
+            assert json.loads(ck["validation"])["delta_offset"] == tr.validation["delta_offset"]
+            assert "Calibration offset" in (folder / "validation.md").read_text()
+        else:
+            assert "output_offset" not in ck and "delta_offset" not in json.loads(ck["validation"])
+            assert json.loads(ck["validation"]) == json.loads(plain["validation"])
+
+
 def test_a_policy_with_a_malformed_offset_is_one_line(dataset, tmp_path):
     from insertionctl.learn.checkpoint import CheckpointError
     from insertionctl.policy.learned import LearnedModel

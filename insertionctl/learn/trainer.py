@@ -102,7 +102,9 @@ def prepare_training(config: TrainConfig) -> Trainer:
 
 def _fingerprint(recipe: Recipe, data: TrainingData) -> str:
     train = dataclasses.asdict(recipe.train)
-    for key in ("device", "threads", "cache_mb", "eval_every"):  # how, not what, is trained
+    # how, not what, is trained; and calibrate, which reads the weights but never changes them,
+    # so that a finished network resumes into its calibrated (or uncalibrated) self
+    for key in ("device", "threads", "cache_mb", "eval_every", "calibrate"):
         train.pop(key)
     drop_options_at_default(train)
     return content_hash({"train": train, "datasets": data.fingerprints})
@@ -438,6 +440,11 @@ class Trainer:
             self.save()
             write_reports(self.out, self.history, self.validation)
             raise
+        if (self.offsets is not None) != self.t.calibrate:  # a finished network, resumed with calibrate flipped
+            self.calibrate_outputs()
+            self.validation = {**self.evaluate(), "step": self.step}
+            self.save()
+            write_reports(self.out, self.history, self.validation)
         return TrainResult(self.out, self.step, time.time() - started, resumed, self.validation)
 
 
