@@ -96,6 +96,32 @@ def test_benchmark_table_numbers(tmp_path):
     assert "1/3 of the spiral search's: 1 of 1 with a spiral run." in lines
 
 
+def test_time_table_splits_the_successes_time_into_free_space_and_contact(tmp_path):
+    import json
+
+    root = make_benchmark(tmp_path / "bench")
+
+    def trials(policy, rows):
+        (root / "usb" / "seed0" / "eval" / policy / "trials.jsonl").write_text(
+            "".join(json.dumps({"success": ok, "time_s": t, "contact_s": c}) + "\n" for ok, t, c in rows))
+
+    # a failure's time is not a success's: the 10 s timeout stays out of every mean
+    trials("delta", [(True, 2.0, 0.5), (True, 3.0, 1.5), (False, 10.0, 9.0)])
+    trials("oracle", [(True, 1.25, 0.25), (True, 1.25, None)])  # an oracle trial may carry no contact time
+    table = benchmark.time_table(benchmark.build(find_summaries([root])))
+    head = row_of(table, "task")
+    usb = [dict(zip(head, c)) for c in (line.strip("|").split("|") for line in table.splitlines())
+           if c[0].strip() == "usb"]
+    assert [{k: v.strip() for k, v in row.items()} for row in usb] == [
+        {"task": "usb", "seed": "0", "learned: time (s)": "2.50", "free space (s)": "1.50", "in contact (s)": "1.00",
+         "oracle: time (s)": "1.25", "oracle: in contact (s)": "0.12", "learned / oracle": "2.00",
+         "paper's slowest (s)": "1.54"},
+        # seed 1's trials were not kept: its row says so rather than borrowing seed 0's
+        {"task": "usb", "seed": "1", "learned: time (s)": "-", "free space (s)": "-", "in contact (s)": "-",
+         "oracle: time (s)": "1.25", "oracle: in contact (s)": "0.12", "learned / oracle": "-",
+         "paper's slowest (s)": "1.54"}]
+
+
 def test_benchmark_validation_table(tmp_path):
     b = benchmark.build(find_summaries([make_benchmark(tmp_path / "bench")]))
     table = benchmark.validation_table(b)

@@ -306,6 +306,49 @@ at the end.
 """
 
 
+PAPER_WORST_TIME_S = 1.54  # the paper's slowest task's mean time (its Fig. 5)
+
+
+def time_split(run: Run | None) -> tuple[float, float, float] | None:
+    """Mean time of a run's successful trials (s), and its parts with and without contact."""
+    from insertionctl.evaluate.trials import read_trials
+
+    ok = [r for r in read_trials(run.file.parent / "trials.jsonl") if r.get("success") and r.get("time_s") is not None] \
+        if run else []
+    if not ok:
+        return None
+    time_s = np.array([float(r["time_s"]) for r in ok])
+    contact = np.array([float(r.get("contact_s") or 0.0) for r in ok])
+    return float(time_s.mean()), float((time_s - contact).mean()), float(contact.mean())
+
+
+def time_table(b: Benchmark) -> str:
+    """Per task and seed: the learned policy's mean time split into free space and contact,
+    beside the oracle's on the same loop and controller, and the paper's slowest task."""
+    head = ["task", "seed", "learned: time (s)", "free space (s)", "in contact (s)", "oracle: time (s)",
+            "oracle: in contact (s)", "learned / oracle", "paper's slowest (s)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for task in b.tasks:
+        oracle = time_split(b.oracle.get(task))
+        for seed in b.seeds:
+            learned = time_split(b.learned.get((task, seed)))
+            ratio = learned[0] / oracle[0] if learned and oracle else None
+            lines.append("| " + " | ".join([task, "-" if seed is None else str(seed),
+                                            *(num(v) for v in (learned or (None,) * 3)),
+                                            num(oracle and oracle[0]), num(oracle and oracle[2]), num(ratio),
+                                            f"{PAPER_WORST_TIME_S:.2f}"]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+TIME_LEGEND = """\
+Means over the successful trials. In contact: the time the wrist force was above 1 N; free
+space: the rest. The oracle runs the learned policy's own loop (Algorithm 2, the same lowering
+step, controller and starts) with the true correction, so its time is what the loop and the
+controller's speed limits take. A learned time near the oracle's is set by them, not by the
+policy; the excess over it is the policy's.
+"""
+
+
 def provenance_table(b: Benchmark) -> str:
     """Per task and seed: the commit that ran the learned policy's trials (rows kept in a
     records folder can come from several sessions) and every stage's wall time."""
@@ -360,6 +403,7 @@ def markdown(b: Benchmark, report_command: str) -> str:
             f"## Learned policy, spiral search and oracle\n\n{results_table(b)}\n{target_lines(b)}\n{LEGEND}\n"
             f"## Held-out error of the network (median abs error: network / predict-the-mean baseline)\n\n"
             f"{validation_table(b)}\n"
+            f"## Where the time goes\n\n{time_table(b)}\n{TIME_LEGEND}\n"
             f"## How the learned policy's failures ended\n\n{failures_table(b)}\n{FAILURE_LEGEND}\n"
             f"## Where each row was measured: code and stage wall times\n\n{provenance_table(b)}")
 
