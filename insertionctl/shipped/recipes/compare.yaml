@@ -13,6 +13,7 @@ train:
   eval_every: 100
   loss_weights: {contrastive: 0.0, delta: 1.0, relation: 1.0}
   augment: {regression: 1.0, erase: 0.0, random_conv: 0.0}
+  calibrate: true  # the heads' mean error on plain images, added back (decisions/0023)
 collect:
   workers: 2
 eval:
