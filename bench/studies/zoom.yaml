@@ -18,6 +18,9 @@ edits:
 arms:
   - {label: plain}
   - {label: zoom, edits: {train: {zoom: 2}, collect: {image_size: 128}}}
+  # the zoom arm's full views are its 128 px images shrunk with anti-aliasing; this arm has
+  # those views alone, so it tells the anti-aliasing's share from the zoomed centre's
+  - {label: antialiased, edits: {collect: {image_size: 128}}}
 small:
   trials: 5
   edits:
