@@ -101,7 +101,10 @@ def experiment(
             for target in run_targets([spec], arm.recipe, arm.folder, seed_list):
                 stages = plan(target.spec, target.recipe, target.folder, set(force or []), conditions=conditions)
                 plans.append((target, stages))
-                runs.append((arm, target, [s.name.split(":", 1)[1] for s in stages if s.kind == "eval"]))
+                # with --report-only, an evaluation the plan would re-run was made from other inputs (an
+                # edited recipe or task, a retrained network): it is not this arm's result
+                runs.append((arm, target, [s.name.split(":", 1)[1] for s in stages if s.kind == "eval"],
+                             {s.name.split(":", 1)[1] for s in stages if s.kind == "eval" and s.status != "reuse"}))
     except (BadInput, SpecError) as e:
         bad(str(e))
     if not report_only:
@@ -115,11 +118,12 @@ def experiment(
         [part for flag, value in given if value is not None for part in (flag, str(value))]
     missing: list[str] | None = [] if report_only else None
     try:
-        rows = experiment_report.collect_rows(runs, missing)
+        rows = experiment_report.collect_rows([r[:3] for r in runs] if missing is None else runs, missing)
     except BadInput as e:
         bad(str(e))
     if not rows:
-        bad(f"experiment {exp.name}: no evaluation has been made yet (run it without --report-only)")
+        bad(f"experiment {exp.name}: no evaluation of its arms as they are now has been made yet (run it without "
+            "--report-only)")
     strays = stray_folders(exp)
     for f in strays:
         err.print(f"warning: {f}: holds runs, but no arm of {exp.source.name} is named {f.name!r} (renamed or "

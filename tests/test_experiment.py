@@ -174,8 +174,26 @@ def test_report_only_runs_nothing_and_names_what_is_missing(small_run, monkeypat
     assert "Not run yet: `runs/se/iterations-10/usb/seed0 delta`, `runs/se/iterations-20/usb/seed0 delta`." in page
     empty = runner.invoke(app, ["experiment", "sample_efficiency", "--small", "--task", "usb", "--out", "runs/se",
                                 "--report", "none", "--report-only"])
-    assert empty.exit_code == 2 and "no evaluation has been made yet" in empty.output
+    assert empty.exit_code == 2 and "no evaluation of its arms as they are now has been made yet" in empty.output
     assert not (root / "none").exists()
+
+
+def test_report_only_leaves_out_an_evaluation_made_from_other_inputs(small_run, monkeypatch):
+    """An evaluation whose stage key is not the one the arm's plan now gives (made before an
+    edit of the recipe or task) is not that arm's result: --report-only names it as stale."""
+    root, _ = small_run
+    monkeypatch.chdir(root)
+    shutil.copytree(root / "runs/se", root / "runs/edited")
+    done = root / "runs/edited/iterations-20/ac_2pin/seed0/eval/delta/stage.json"
+    record = json.loads(done.read_text())
+    done.write_text(json.dumps({**record, "key": "0" * 16}))  # as if made from other inputs
+    result = runner.invoke(app, ["experiment", "sample_efficiency", "--small", "--task", "ac_2pin", "--out", "runs/edited",
+                                 "--report", "stale", "--report-only"])
+    assert result.exit_code == 0, result.output
+    page = (root / "stale" / "sample_efficiency.md").read_text()
+    rows = [line for line in page.splitlines() if line.startswith("| ac_2pin |")]
+    assert [r.split(" | ")[1] for r in rows] == ["10"]
+    assert "Not run yet: `runs/edited/iterations-20/ac_2pin/seed0 delta (stale)`. Stale: made from other inputs" in page
 
 
 def test_the_report_names_runs_that_no_arm_labels_any_more(small_run, monkeypatch):

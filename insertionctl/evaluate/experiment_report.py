@@ -59,18 +59,19 @@ def _samples(folder: Path) -> int | None:
 
 
 def collect_rows(runs, missing: list | None = None) -> list[Row]:
-    """[(Arm, RunTarget, policies)] -> their rows. An evaluation not made yet is named in
-    `missing` when given, else `BadInput` (one line, naming the file), as for one that cannot
-    be read."""
+    """[(Arm, RunTarget, policies[, stale policies])] -> their rows. An evaluation not made
+    yet, or stale (made from other inputs than the arm's now), is named in `missing` when
+    given, else `BadInput` (one line, naming the file), as for one that cannot be read."""
     rows = []
-    for arm, target, policies in runs:
+    for arm, target, policies, *rest in runs:
+        stale = rest[0] if rest else set()
         v = read_validation(target.folder)
         build, samples = _build_seconds(target.folder), _samples(target.folder)
         for policy in policies:
             stage = RunLayout(target.folder).eval(policy)
             f = stage / "summary.json"
-            if missing is not None and not f.is_file():
-                missing.append(f"{target.folder} {policy}")
+            if missing is not None and (not f.is_file() or policy in stale):
+                missing.append(f"{target.folder} {policy}" + (" (stale)" if f.is_file() else ""))
                 continue
             try:
                 summary = json.loads(f.read_text())
@@ -136,7 +137,9 @@ def markdown(exp, rows: list[Row], command: str, missing: list[str] = (), strays
                  "error on the network's validation iterations. Samples: what the collection recorded, the network's validation "
                  "iterations included.\n")
     if missing:
-        parts.append("Not run yet: " + ", ".join(f"`{m}`" for m in missing) + ".\n")
+        why = " Stale: made from other inputs than the arm's now (an edited recipe or task), so not its " \
+            "result." if any(m.endswith(" (stale)") for m in missing) else ""
+        parts.append("Not run yet: " + ", ".join(f"`{m}`" for m in missing) + "." + why + "\n")
     if strays:
         parts.append("Not reported: " + ", ".join(f"`{f}`" for f in strays) + f" hold runs of no arm of {exp.source.name} "
                      "(an arm renamed or removed?).\n")
