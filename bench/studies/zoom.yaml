@@ -4,9 +4,10 @@
 # runs where runs/studies/zoom/plain links to runs/bench.
 name: zoom
 description: >
-  A zoomed second view. The benchmark's collection, training and 200 Delta trials per task,
-  once as they are and once with the network also given the central half of each camera
-  image at the camera's own pixels (collect.image_size 128, train.zoom 2).
+  A zoomed second view. The benchmark's collection, training and 200 Delta trials per task:
+  as they are; with the network also given the central half of each camera image at the
+  camera's own pixels (collect.image_size 128, train.zoom 2); and with the 128 px images
+  alone, shrunk to the network's 64 px with anti-aliasing as the zoom arm's full views are.
 paper: >
   The paper's cameras are RealSense D435s at their own resolution; it does not say what the
   network's input size is.
