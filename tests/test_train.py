@@ -51,8 +51,11 @@ def test_shipped_recipes_load():
         assert (r.loss_weights, r.augment_erase, r.augment_random_conv) == (t.loss_weights, 0.0, 0.0), name
     # `precise` is the default plus what it measured on square_peg's yaw: anti-aliased images,
     # yaw and z weighted, 1200 steps; nothing else may differ, or its table would not compare
+    # (calibration, the default's since its table was made, stays off there so that it holds)
     precise = load_recipe(resolve_recipe("precise"))
-    assert precise.train == dataclasses.replace(t, steps=1200, axis_weights=(1.0, 1.0, 2.0, 1.0, 1.0, 8.0))
+    assert precise.train == dataclasses.replace(t, steps=1200, axis_weights=(1.0, 1.0, 2.0, 1.0, 1.0, 8.0),
+                                                calibrate=False)
+    assert t.calibrate and load_recipe(resolve_recipe("benchmark")).train == t
     assert precise.collect == dataclasses.replace(default.collect, supersample=2)
     assert t.axis_weights == paper.train.axis_weights == (1.0,) * 6 and default.collect.supersample == 1
 
@@ -357,7 +360,8 @@ def test_a_zoomed_network_learns_and_runs_as_a_policy(dataset, tmp_path):
     tr.model.eval()
     with torch.no_grad():
         want = tr.model.delta_head(tr.model.features(tr._input(b.images), b.wrench))[0].numpy()
-    assert np.allclose(model.delta(obs), tr.data.norm.denormalise(want), atol=1e-5)
+    # (plus the calibration offset, which the default recipe keeps)
+    assert np.allclose(model.delta(obs), tr.data.norm.denormalise(want + tr._offset("delta")), atol=1e-5)
 
 
 def test_zoom_on_images_too_small_for_it_is_one_line(dataset, tmp_path):
@@ -376,7 +380,7 @@ def test_calibration_keeps_the_weights_and_removes_the_heads_mean_error(dataset,
     from insertionctl.robot.interface import Observation, Wrench
     from insertionctl.pose import Pose
 
-    plain = Trainer(_recipe(steps=6, eval_every=6, threads=1), [dataset], tmp_path / "plain")
+    plain = Trainer(_recipe(steps=6, eval_every=6, threads=1, calibrate=False), [dataset], tmp_path / "plain")
     plain.fit()
     cal = Trainer(_recipe(steps=6, eval_every=6, threads=1, calibrate=True), [dataset], tmp_path / "cal")
     cal.fit()
@@ -412,7 +416,7 @@ def test_a_finished_network_resumed_with_calibrate_flipped_is_its_other_self(dat
 
     Trainer(_recipe(steps=4, eval_every=4, threads=1, calibrate=True), [dataset], tmp_path / "direct").fit()
     folder = tmp_path / "flipped"
-    Trainer(_recipe(steps=4, eval_every=4, threads=1), [dataset], folder).fit()
+    Trainer(_recipe(steps=4, eval_every=4, threads=1, calibrate=False), [dataset], folder).fit()
     plain = load_checkpoint(folder)
     for calibrate in (True, False):
         steps = []
