@@ -118,7 +118,7 @@ def experiment(
         [part for flag, value in given if value is not None for part in (flag, str(value))]
     missing: list[str] | None = [] if report_only else None
     try:
-        rows = experiment_report.collect_rows([r[:3] for r in runs] if missing is None else runs, missing)
+        rows = experiment_report.collect_rows(runs, missing)
     except BadInput as e:
         bad(str(e))
     if not rows:
