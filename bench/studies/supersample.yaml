@@ -1,0 +1,28 @@
+# Anti-aliasing at no training cost: the benchmark recipe as it is, and with each 64 px image
+# rendered at 2 x 2 points per pixel and averaged (collect.supersample 2). `insertionctl
+# experiment bench/studies/supersample.yaml --out runs/studies/supersample --report
+# docs/results/supersample`; the plain arm is the benchmark's own runs where
+# runs/studies/supersample/plain links to runs/bench.
+name: supersample
+description: >
+  Anti-aliased views at the network's own size. The benchmark's collection, training and 200
+  Delta trials per task: as they are, and with every camera image rendered at twice its size
+  and averaged down to 64 px (collect.supersample 2), the filter the zoom study's antialiased
+  arm got from 128 px collections, at the plain arm's storage and training cost.
+paper: >
+  The paper's cameras are RealSense D435s, whose pixels integrate light over their area; a
+  point-sampled render does not.
+tasks: [usb_c, hdmi, rj45, aux, dc12v, bench/heldout/usb_b.yaml, bench/heldout/rect_plug.yaml]
+recipe: benchmark
+seeds: [0, 1]
+edits:
+  eval: {policies: [delta], trials: 200}
+arms:
+  - {label: plain}
+  - {label: supersampled, edits: {collect: {supersample: 2}}}
+small:
+  trials: 5
+  edits:
+    train: {image_size: 16, batch_size: 16, steps: 40, eval_every: 20}
+    collect: {image_size: 32, iterations: 10, unlabeled: 0}
+    eval: {record: 0}
