@@ -192,6 +192,8 @@ CROSS_FIELD = [
     ("grasp beside the body", (None, "grasp: {offset_mm: [0, 7]}\n"), "grasp:", "grasp.offset_mm", "|y| <= 6.5 (got 0, 7)"),
     ("grasp off the body", (None, "grasp: {height_mm: 50}\n"), "grasp:", "grasp.height_mm", "must be on the plug body, between 17 and 32 (got 50)"),
     ("name is not the stem", ("name: t", "name: other"), "name:", "name", "must equal the file name 't' (got 'other')"),
+    ("tilt limited where the data teach tilt", (None, "collection: {tilt0_deg: 1}\nexecution: {tilt_limit_deg: 0}\n"),
+     "execution:", "execution.tilt_limit_deg", "must be null when collection.tilt0_deg is above 0 (got 1)"),
     ("duplicate key", ("depth_mm: 12", "depth_mm: 12\n      depth_mm: 11"), "depth_mm: 11", "socket.holes[0].depth_mm", "duplicate key (first at line 11)"),
 ]
 

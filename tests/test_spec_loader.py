@@ -178,3 +178,12 @@ def test_defaults_are_the_papers_values(write_task):
     sim = SimConfig()
     assert 1 / (sim.dt * sim.control_period) == pytest.approx(125.0)
     assert 1 / (sim.dt * sim.ft_period) == pytest.approx(500.0)
+
+
+@pytest.mark.parametrize(("section", "limit"), [("", 0.0), ("collection: {tilt0_deg: 1}\n", None),
+                                                 ("execution: {tilt_limit_deg: 0.5}\n", 0.5),
+                                                 ("execution: {tilt_limit_deg: null}\n", None),
+                                                 ("collection: {tilt0_deg: 1}\nexecution: {tilt_limit_deg: null}\n", None)])
+def test_tilt_limit_holds_the_tilt_unless_the_data_teach_tilt(write_task, section, limit):
+    spec = load_task(write_task(BASE + section))
+    assert spec.execution.tilt_limit == (None if limit is None else pytest.approx(math.radians(limit)))

@@ -14,6 +14,12 @@ A second: while the wrist feels contact, the step moves at most `contact_step` s
 does not lower while the correction asked for is larger. A plug pressed on the face and
 pulled sideways by a correction larger than the fit tilts in the fingers, and a tilted plug
 is a view the network never saw (docs/decisions/0022-contact-step.md).
+
+A third, with `execution.tilt_limit`: the step commands a tilt at most that far from the
+start's, whatever the measured tilt. Pressed on the socket, a compliant wrist yields to the
+contact torque, and a step taken from the measured pose keeps what it yielded; a network that
+never saw a tilted tool never asks for it back, so the tilt would ratchet step by step
+(docs/decisions/0025-tilt-limit.md).
 """
 
 from __future__ import annotations
@@ -24,7 +30,7 @@ import numpy as np
 
 from insertionctl.correction import apply_correction
 from insertionctl.policy.region import Region
-from insertionctl.pose import Pose
+from insertionctl.pose import Pose, rotation_from_rotvec, rotvec_from_rotation
 from insertionctl.robot.interface import Observation
 
 Corrector = Callable[[Observation], np.ndarray]
@@ -45,12 +51,13 @@ class ResidualPolicy:
     """Algorithm 2 around a corrector: Delta with its z dropped, then lowered by R / Delta_Z."""
 
     def __init__(self, name: str, corrector: Corrector, lowering_step: float, needs_images: bool = True,
-                 bounded: bool = False):
+                 bounded: bool = False, corrects_tilt: bool = False):
         self.name = name
         self.corrector = corrector
         self.lowering_step = lowering_step  # m per step
         self.needs_images = needs_images
         self.bounded = bounded  # keep to the localization region (policy.region)
+        self.corrects_tilt = corrects_tilt  # its Delta's tilt is measured (the oracle's), so hold_tilt leaves it be
         self.region: Region | None = None
 
     def start(self, cell, target: Pose) -> None:
@@ -64,6 +71,8 @@ class ResidualPolicy:
             z0 + cell.spec.socket.insertion_depth - ex.engaged_depth
         ev = cell.spec.evaluation
         self.region = Region.for_trial(target, ev.b_xy, ev.b_theta) if self.bounded else None
+        held = ex.tilt_limit is not None and not self.corrects_tilt
+        self.tilt_reference = target.rotation if held else None
 
     def next_point(self, cell, obs: Observation) -> Pose:
         if obs.pose.position[2] < self.z_engaged:
@@ -82,7 +91,23 @@ class ResidualPolicy:
             if sideways > ex.contact_step:
                 delta[:2] *= ex.contact_step / sideways
                 delta[2] = 0.0  # slide first, with the plug unloaded; lower once the correction is small
-        if self.region is None:
-            return apply_correction(obs.pose, delta)
-        self.region.check(obs.pose)
-        return self.region.clip(apply_correction(obs.pose, delta))
+        point = apply_correction(obs.pose, delta)
+        if self.tilt_reference is not None:
+            point = Pose(point.position, tilt_limited(point.rotation, self.tilt_reference, ex.tilt_limit))
+        if self.region is not None:
+            self.region.check(obs.pose)
+            point = self.region.clip(point)
+        return point
+
+
+def tilt_limited(rotation: np.ndarray, reference: np.ndarray, limit: float) -> np.ndarray:
+    """`rotation` with its tilt from `reference` (the part that is not a turn about world z)
+    cut to at most `limit` (rad); its yaw kept."""
+    rel = rotation @ reference.T
+    yaw = float(np.arctan2(rel[1, 0] - rel[0, 1], rel[0, 0] + rel[1, 1]))
+    twist = rotation_from_rotvec([0.0, 0.0, yaw])
+    swing = rotvec_from_rotation(rel @ twist.T)
+    n = float(np.linalg.norm(swing))
+    if n > limit:
+        swing = swing * (limit / n)
+    return rotation_from_rotvec(swing) @ twist @ reference

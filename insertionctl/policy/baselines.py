@@ -16,7 +16,7 @@ from insertionctl.robot.interface import Observation
 def oracle_policy(cell, lowering_step: float) -> ResidualPolicy:
     """Algorithm 2 with the true correction: knows where the hole and the plug really are."""
     return ResidualPolicy("oracle", lambda obs: correction(oracle_target(cell), obs.pose), lowering_step,
-                          needs_images=False)
+                          needs_images=False, corrects_tilt=True)
 
 
 def straight_policy(lowering_step: float) -> ResidualPolicy:

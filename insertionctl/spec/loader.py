@@ -554,6 +554,14 @@ def _check_steps(socket, steps) -> Iterator[Finding]:
             )
 
 
+def _check_tilt_limit_without_tilt_data(execution, collection) -> Iterator[Finding]:
+    given = "tilt_limit_deg" in execution.model_fields_set
+    if given and execution.tilt_limit_deg is not None and collection.tilt0_deg > 0:
+        yield ("execution", "tilt_limit_deg"), ("must be null when collection.tilt0_deg is above 0 "
+                                                f"(got {_num(collection.tilt0_deg)}): a network trained on tilted "
+                                                "targets corrects the tilt itself")
+
+
 _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("socket", "plug"), _check_profiles),
     (("board", "socket"), _check_holes_in_board),
@@ -574,6 +582,7 @@ _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("evaluation",), _check_variations("evaluation")),
     (("evaluation", "plug"), _check_obstacles_clear_of_the_start),
     (("evaluation", "socket"), _check_board_still_with_a_lock),
+    (("execution", "collection"), _check_tilt_limit_without_tilt_data),
 ]
 
 
@@ -588,6 +597,13 @@ def _cross_check(sections: dict[str, Any], stem: str) -> list[Finding]:
 
 
 # --- conversion to SI ----------------------------------------------------------------------
+
+
+def _tilt_limit(execution, collection) -> float | None:
+    """execution.tilt_limit_deg in rad; left out, none where the network learns tilt itself."""
+    if "tilt_limit_deg" not in execution.model_fields_set and collection.tilt0_deg > 0:
+        return None
+    return None if execution.tilt_limit_deg is None else deg(execution.tilt_limit_deg)
 
 
 def _rgba(color) -> task.RGBA:
@@ -687,7 +703,8 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
         execution=task.Execution(e.policy, mm(e.transition_radius_mm), e.lowering_rate, mm(e.z_final_mm), e.step_period_s,
                                  deg(e.turn_rate_deg_s), e.similarity, e.similarity_threshold, deg(e.turn_overshoot_deg),
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm),
-                                 None if e.contact_step_mm is None else mm(e.contact_step_mm), e.contact_force_n),
+                                 None if e.contact_step_mm is None else mm(e.contact_step_mm), e.contact_force_n,
+                                 _tilt_limit(e, c)),
         evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s,
                                    v.grasp, _lighting(v.lighting), _obstacles(v.obstacles),
                                    None if v.grasp_yaw_deg is None else deg(v.grasp_yaw_deg), _board_motion(v.board_motion)),

@@ -408,6 +408,13 @@ class ExecutionDoc(_Doc):
                          "dragged or pressed across the face tilts in the fingers. null applies Delta in contact as in free "
                          "space, as Algorithm 2 is written (mm).")
     contact_force_n: Force = Field(2.0, description="The wrist force above which contact_step_mm applies (N).")
+    tilt_limit_deg: NonNegativeAngle | None = Field(
+        0.0, description="Each residual step commands the tool's tilt (about its x and y axes) within this angle of the "
+                         "trial's start pose, whatever tilt it measures; 0 holds the start's tilt. A compliant wrist "
+                         "pressed on the socket yields to the contact torque, a step taken from the measured pose keeps "
+                         "what it yielded, and a network trained without tilt (collection.tilt0_deg 0) never asks it "
+                         "back. Left out, it is null where collection.tilt0_deg is above 0 (the network then corrects "
+                         "tilt itself). null steps from the tilt the wrist reads, as Algorithm 2 is written (deg).")
     turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "
