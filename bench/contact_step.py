@@ -74,9 +74,10 @@ def cells(folder: Path) -> list[str]:
     return [f"{s['successes']}/{s['trials']}", num(s.get("time_mean_s")), num(s.get("peak_force_mean_n"), ".1f"), modes]
 
 
-def network_args(doc: str, runs: list[Path], out: Path) -> tuple[argparse.Namespace, dict, list[str]]:
+def network_args(doc: str, runs: list[Path], out: Path, extra=()) -> tuple[argparse.Namespace, dict, list[str]]:
     """The options of a script that compares each trained network of some run folders with a
-    variant of itself: (args, {task: run root}, the tasks to compare)."""
+    variant of itself: (args, {task: run root}, the tasks to compare). `extra`: more options,
+    as (names, keyword arguments) of `add_argument`."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--runs", type=Path, nargs="+", default=runs, help="run folders holding TASK/seedS")
     ap.add_argument("--seed", type=int, default=0)
@@ -84,9 +85,12 @@ def network_args(doc: str, runs: list[Path], out: Path) -> tuple[argparse.Namesp
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--out", type=Path, default=out)
     ap.add_argument("--page", type=Path, default=None)
+    for names, kwargs in extra:
+        ap.add_argument(*names, **kwargs)
     args = ap.parse_args()
+    # a finished training only (its stage.json): a stopped one leaves a policy of its last checkpoint
     found = {p.parents[2].name: p.parents[3] for root in args.runs
-             for p in sorted(root.glob(f"*/seed{args.seed}/train/policy.json"))}
+             for p in sorted(root.glob(f"*/seed{args.seed}/train/policy.json")) if (p.parent / "stage.json").is_file()}
     return args, found, args.tasks.split(",") if args.tasks else list(found)
 
 

@@ -127,3 +127,28 @@ def test_pressed_on_the_face_the_measured_tilt_ratchets_and_a_tilt_limit_of_0_ho
     followed, held = pressed_tilt(None), pressed_tilt(0.0)
     assert followed > np.radians(0.2)  # each step keeps what the wrist yielded to the contact torque
     assert held < np.radians(0.05) and held < followed / 5
+
+
+def lowered(force_n: float, unload_every: int | None, steps: int = 6, height: float = ABOVE_FACE) -> list[bool]:
+    """Whether each of `steps` steps lowers, pressed (or not) at `height` with a small correction."""
+    ex = dataclasses.replace(SPEC.execution, unload_every=unload_every)
+    spec = dataclasses.replace(SPEC, execution=ex)
+    cell = SimpleNamespace(spec=spec, final_pose=Pose(np.r_[0.45, 0.0, Z0], np.eye(3)))
+    policy = ResidualPolicy("asked", lambda obs: np.r_[0.0001, 0.0, 0.0, 0.0, 0.0, 0.0],
+                            ex.transition_radius / ex.lowering_rate, needs_images=False)
+    here = Pose(np.r_[0.45, 0.0, height], np.eye(3))
+    policy.start(cell, here)
+    obs = Observation(None, None, Wrench(np.r_[0.0, 0.0, -force_n], np.zeros(3)), here, 0.0)
+    return [bool(policy.next_point(cell, obs).position[2] < height - 1e-9) for _ in range(steps)]
+
+
+def test_pressed_on_the_socket_every_other_step_does_not_lower():
+    assert lowered(4.0, 2) == [True, False, True, False, True, False]
+    assert lowered(4.0, 3) == [True, True, False, True, True, False]
+
+
+def test_unloading_leaves_free_space_the_engaged_pins_and_a_null_setting_as_they_were():
+    assert lowered(1.0, 2) == [True] * 6  # below contact_force
+    assert lowered(4.0, None) == [True] * 6
+    engaged = Z0 + SPEC.socket.insertion_depth - SPEC.execution.engaged_depth - 0.0005  # the walls hold the pins
+    assert lowered(4.0, 2, height=engaged) == [True] * 6

@@ -20,6 +20,11 @@ start's, whatever the measured tilt. Pressed on the socket, a compliant wrist yi
 contact torque, and a step taken from the measured pose keeps what it yielded; a network that
 never saw a tilted tool never asks for it back, so the tilt would ratchet step by step
 (docs/decisions/0025-tilt-limit.md).
+
+A fourth, with `execution.unload_every` N: pressed above the engaged depth, every Nth step
+does not lower. Pressed down, a plug resting just beyond the opening's edge is held by
+friction against the weak pull of a small correction through the wrist's spring; unloaded for
+one step, it slides (docs/decisions/0026-unload-every-other-step.md).
 """
 
 from __future__ import annotations
@@ -73,6 +78,7 @@ class ResidualPolicy:
         self.region = Region.for_trial(target, ev.b_xy, ev.b_theta) if self.bounded else None
         held = ex.tilt_limit is not None and not self.corrects_tilt
         self.tilt_reference = target.rotation if held else None
+        self.pressed_steps = 0
 
     def next_point(self, cell, obs: Observation) -> Pose:
         if obs.pose.position[2] < self.z_engaged:
@@ -86,11 +92,16 @@ class ResidualPolicy:
         left = obs.pose.position[2] - self.z_floor
         delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
         ex = cell.spec.execution
-        if ex.contact_step is not None and float(np.linalg.norm(obs.wrench.force)) > ex.contact_force:
+        pressed = float(np.linalg.norm(obs.wrench.force)) > ex.contact_force
+        if ex.contact_step is not None and pressed:
             sideways = float(np.hypot(delta[0], delta[1]))
             if sideways > ex.contact_step:
                 delta[:2] *= ex.contact_step / sideways
                 delta[2] = 0.0  # slide first, with the plug unloaded; lower once the correction is small
+        if ex.unload_every is not None and pressed and obs.pose.position[2] >= self.z_engaged:
+            self.pressed_steps += 1
+            if self.pressed_steps % ex.unload_every == 0:
+                delta[2] = 0.0  # no press this step: friction lets go, and the correction can slide the plug
         point = apply_correction(obs.pose, delta)
         if self.tilt_reference is not None:
             point = Pose(point.position, tilt_limited(point.rotation, self.tilt_reference, ex.tilt_limit))

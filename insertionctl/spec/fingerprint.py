@@ -24,8 +24,9 @@ def spec_dict(spec: TaskSpec) -> dict:
     """Every resolved field, SI units, tuples as lists; `source` left out."""
     d = dataclasses.asdict(spec)
     d.pop("source", None)
-    if "tilt_limit" in d["execution"] and d["execution"]["tilt_limit"] is None:  # added later: off, Algorithm 2 as before
-        d["execution"].pop("tilt_limit")
+    for name in ("tilt_limit", "unload_every"):  # added later: off (None), Algorithm 2 as before
+        if name in d["execution"] and d["execution"][name] is None:
+            d["execution"].pop(name)
     if d["socket"].get("chamfer") == 0.0:  # added later: a spec without a bevel keeps its hash
         d["socket"].pop("chamfer")
     for section in ("collection", "evaluation"):  # added later: left out while off, keeping the hash

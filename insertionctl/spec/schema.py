@@ -408,6 +408,12 @@ class ExecutionDoc(_Doc):
                          "dragged or pressed across the face tilts in the fingers. null applies Delta in contact as in free "
                          "space, as Algorithm 2 is written (mm).")
     contact_force_n: Force = Field(2.0, description="The wrist force above which contact_step_mm applies (N).")
+    unload_every: int | None = Field(
+        2, ge=2, le=100, description="While the wrist feels contact (contact_force_n) above the engaged depth, every Nth "
+                                     "residual step does not lower, so the plug is not pressed for that step and its "
+                                     "correction can slide it where friction held it "
+                                     "(docs/decisions/0026-unload-every-other-step.md). null lowers at every step, as "
+                                     "Algorithm 2 is written.")
     tilt_limit_deg: NonNegativeAngle | None = Field(
         0.0, description="Each residual step commands the tool's tilt (about its x and y axes) within this angle of the "
                          "trial's start pose, whatever tilt it measures; 0 holds the start's tilt. A compliant wrist "

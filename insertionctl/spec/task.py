@@ -249,6 +249,7 @@ class Execution:
     engaged_depth: float | None = 0.002  # pins this far into the hole: only lower, no more Delta (m); None: never
     contact_step: float | None = 0.0003  # in contact: at most this far sideways per step, no lowering past it (m); None: off
     contact_force: float = 2.0  # wrist |F| above which contact_step applies (N)
+    unload_every: int | None = 2  # pressed above the engaged depth: every Nth step does not lower; None: never
     tilt_limit: float | None = 0.0  # residual steps command at most this tilt from the start's (rad); None: any
 
 

@@ -1,0 +1,87 @@
+"""Execution settings side by side: each trained network evaluated under variants of its task
+file's `execution` section, on the same trials.
+
+    PYTHONPATH=. python bench/execution.py --variant followed:tilt_limit_deg=null --variant held:
+        [--runs runs/bench ...] [--seed 0] [--tasks a,b] [--trials 200] [--out runs/execution]
+        [--page docs/results/tilt_limit.md]
+
+A variant is NAME:KEY=VALUE,KEY=VALUE (YAML values, so `null` is None); `NAME:` alone is the
+task file as it is. For every task with a network in RUNS/TASK/seedS/train, each variant's
+trials are OUT/TASK/NAME, made by `insertionctl eval` from a copy of the task file with those
+keys set, unless that folder holds them already. A variant that sets nothing reuses the run's
+own eval stage when it ran with the same task settings. Execution settings change no collected
+sample and no weight, so the rows differ only in how the network's answers are followed.
+Prints a Markdown table (success, mean time, mean peak force and how the failures ended, per
+variant), and with --page writes it headed by this command.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from bench.contact_step import cells, evaluate, network_args, task_file, write_table  # noqa: E402
+from insertionctl.spec import load_task  # noqa: E402
+from insertionctl.spec.fingerprint import spec_hash  # noqa: E402
+
+
+def parse_variant(text: str) -> tuple[str, dict]:
+    name, _, sets = text.partition(":")
+    if not name:
+        raise SystemExit(f"--variant {text!r}: give it a name, NAME:KEY=VALUE,...")
+    values = {}
+    for item in filter(None, sets.split(",")):
+        key, eq, value = item.partition("=")
+        if not eq:
+            raise SystemExit(f"--variant {text!r}: {item!r} is not KEY=VALUE")
+        values[key.strip()] = yaml.safe_load(value)
+    return name, values
+
+
+def variant_task(task: str, values: dict, folder: Path) -> Path:
+    """A copy of the task file with `values` set under execution; same name, so the same trials."""
+    doc = yaml.safe_load(task_file(task).read_text())
+    doc.setdefault("execution", {}).update(values)
+    out = folder / f"{task}.yaml"  # a task file is named after its task
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def main() -> None:
+    args, runs, tasks = network_args(__doc__, [Path("runs/bench")], Path("runs/execution"),
+                                     extra=[(("--variant",), {"action": "append", "required": True,
+                                                              "help": "NAME:KEY=VALUE,... (repeat)"})])
+    variants = [parse_variant(v) for v in args.variant]
+    seed = f"seed{args.seed}"
+    head = ["task", "policy"]
+    for name, _ in variants:
+        head += [f"{name}: success", f"{name}: time (s)", f"{name}: peak force (N)", f"{name}: failures"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for task in tasks:
+        run = runs[task] / task / seed
+        spec = json.loads((run / "collect" / "resolved_spec.json").read_text())
+        policy = spec["execution"]["policy"]
+        row = [task, policy]
+        for name, values in variants:
+            folder = args.out / task / name
+            file = variant_task(task, values, args.out / task / f"{name}_task")
+            own = run / "eval" / policy
+            if not values and (own / "summary.json").is_file() and \
+                    json.loads((own / "summary.json").read_text()).get("spec_hash") == spec_hash(load_task(file)):
+                folder = own
+            else:
+                evaluate(str(file), policy, run / "train", args.trials, folder)
+            row += cells(folder)
+        lines.append("| " + " | ".join(row) + " |")
+    write_table(lines, args.page, "Execution settings, side by side")
+
+
+if __name__ == "__main__":
+    main()
