@@ -109,7 +109,8 @@ def pressed_tilt(limit: float | None) -> float:
     from insertionctl.spec.grip import nominal_grip
 
     spec = load_task(resolve_task("usb_c"))
-    spec = dataclasses.replace(spec, execution=dataclasses.replace(spec.execution, tilt_limit=limit))
+    # pressed at every step, as Algorithm 2 presses: unloading steps let the wrist relax, which hides the ratchet
+    spec = dataclasses.replace(spec, execution=dataclasses.replace(spec.execution, tilt_limit=limit, unload_every=None))
     with open_cell(spec, SimConfig(), cameras=False) as cell:
         final = cell.final_pose
         start = Pose(final.position + np.r_[-0.001, 0.0, spec.socket.insertion_depth + 0.002], final.rotation)
