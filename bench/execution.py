@@ -1,9 +1,9 @@
 """Execution settings side by side: each trained network evaluated under variants of its task
 file's `execution` section, on the same trials.
 
-    PYTHONPATH=. python bench/execution.py --variant followed:tilt_limit_deg=null --variant held:
-        [--runs runs/bench ...] [--seed 0] [--tasks a,b] [--trials 200] [--out runs/execution]
-        [--page docs/results/tilt_limit.md]
+    PYTHONPATH=. python bench/execution.py --variant algorithm2:tilt_limit_deg=null,unload_every=null
+        --variant default: [--runs runs/bench ...] [--seed 0] [--tasks a,b] [--trials 200]
+        [--out runs/execution] [--page docs/results/execution_supersample.md]
 
 A variant is NAME:KEY=VALUE,KEY=VALUE (YAML values, so `null` is None); `NAME:` alone is the
 task file as it is. For every task with a network in RUNS/TASK/seedS/train, each variant's

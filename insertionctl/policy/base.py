@@ -62,7 +62,7 @@ class ResidualPolicy:
         self.lowering_step = lowering_step  # m per step
         self.needs_images = needs_images
         self.bounded = bounded  # keep to the localization region (policy.region)
-        self.corrects_tilt = corrects_tilt  # its Delta's tilt is measured (the oracle's), so hold_tilt leaves it be
+        self.corrects_tilt = corrects_tilt  # its Delta's tilt is measured (the oracle's), so tilt_limit leaves it be
         self.region: Region | None = None
 
     def start(self, cell, target: Pose) -> None:
