@@ -8,7 +8,8 @@ description: >
   Anti-aliased views at the network's own size. The benchmark's collection, training and 200
   Delta trials per task: as they are, and with every camera image rendered at twice its size
   and averaged down to 64 px (collect.supersample 2), the filter the zoom study's antialiased
-  arm got from 128 px collections, at the plain arm's storage and training cost.
+  arm got from 128 px collections, at the plain arm's storage and training cost; and those
+  views with each labeled iteration holding the plug in its own grasp (collection.regrasp).
 paper: >
   The paper's cameras are RealSense D435s, whose pixels integrate light over their area; a
   point-sampled render does not.
@@ -20,6 +21,9 @@ edits:
 arms:
   - {label: plain}
   - {label: supersampled, edits: {collect: {supersample: 2}}}
+  # and a grasp per labeled iteration: with one grasp the plug's yaw in the image never varies,
+  # so nothing makes the network read it, and a fresh grasp's yaw goes uncorrected
+  - {label: supersampled_regrasp, task: "bench/tasks/regrasp/{task}.yaml", edits: {collect: {supersample: 2}}}
 small:
   trials: 5
   edits:
