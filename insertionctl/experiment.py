@@ -211,6 +211,7 @@ def load_experiment(path: str | Path, small: bool = False, out: Path | None = No
     named = doc.arms or [ArmDoc(label="base")]
     arms, problems = [], []
     for task in doc.tasks:
+        name = Path(task).stem if task.endswith((".yaml", ".yml")) else task  # a task given as a file: its name
         for i, arm in enumerate(named):
             for j, value in enumerate(values):
                 label, recipe_doc, errors = _arm_recipe(doc, base, i, arm, j, value, small, shown, lines)
@@ -218,9 +219,9 @@ def load_experiment(path: str | Path, small: bool = False, out: Path | None = No
                 if recipe_doc is None:
                     continue
                 recipe = recipe_from_doc(recipe_doc, f"{shown} ({label})")
-                task_path = arm.task.replace("{task}", task) if arm.task else task
+                task_path = arm.task.replace("{task}", name) if arm.task else task
                 chosen = [c for c in doc.conditions if arm.conditions is None or c.label in arm.conditions]
-                conditions = tuple((c.label, c.task.replace("{task}", task)) for c in chosen)
+                conditions = tuple((c.label, c.task.replace("{task}", name)) for c in chosen)
                 arms.append(Arm(label, arm.label if doc.arms else "", value, task_path, task, recipe, out / label,
                                 conditions))
     if problems:

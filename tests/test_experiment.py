@@ -261,3 +261,12 @@ def test_the_robustness_study_evaluates_the_plain_network_under_every_condition(
     assert all(Path(t).is_file() for a in exp.arms for _, t in a.conditions if "/" in t)
     assert by["grasp_data"].task == "bench/tasks/grasp_yaw_data/square_peg.yaml"
     assert [c for c, _ in by["grasp_data"].conditions] == ["nominal"]
+
+
+def test_an_arms_task_file_is_named_by_the_tasks_name_where_the_task_is_given_as_a_file():
+    exp = load_experiment(Path(__file__).resolve().parents[1] / "bench" / "studies" / "supersample.yaml")
+    by = {(a.arm, a.base_task): a for a in exp.arms}
+    assert by[("supersampled_regrasp", "bench/heldout/usb_b.yaml")].task == "bench/tasks/regrasp/usb_b.yaml"
+    assert by[("supersampled_regrasp", "usb_c")].task == "bench/tasks/regrasp/usb_c.yaml"
+    assert by[("supersampled", "bench/heldout/usb_b.yaml")].task == "bench/heldout/usb_b.yaml"
+    assert all(Path(a.task).is_file() for a in exp.arms if a.task.endswith(".yaml"))
