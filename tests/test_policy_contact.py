@@ -130,10 +130,9 @@ def test_pressed_on_the_face_the_measured_tilt_ratchets_and_a_tilt_limit_of_0_ho
     assert held < np.radians(0.05) and held < followed / 5
 
 
-def commanded_z(force_n: float, unload_every: int | None, steps: int = 6, height: float = ABOVE_FACE,
-                unload_lift: float | None = None) -> list[float]:
-    """The height each of `steps` steps commands, pressed (or not) at `height` with a small correction."""
-    ex = dataclasses.replace(SPEC.execution, unload_every=unload_every, unload_lift=unload_lift)
+def lowered(force_n: float, unload_every: int | None, steps: int = 6, height: float = ABOVE_FACE) -> list[bool]:
+    """Whether each of `steps` steps lowers, pressed (or not) at `height` with a small correction."""
+    ex = dataclasses.replace(SPEC.execution, unload_every=unload_every)
     spec = dataclasses.replace(SPEC, execution=ex)
     cell = SimpleNamespace(spec=spec, final_pose=Pose(np.r_[0.45, 0.0, Z0], np.eye(3)))
     policy = ResidualPolicy("asked", lambda obs: np.r_[0.0001, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -141,11 +140,7 @@ def commanded_z(force_n: float, unload_every: int | None, steps: int = 6, height
     here = Pose(np.r_[0.45, 0.0, height], np.eye(3))
     policy.start(cell, here)
     obs = Observation(None, None, Wrench(np.r_[0.0, 0.0, -force_n], np.zeros(3)), here, 0.0)
-    return [float(policy.next_point(cell, obs).position[2]) for _ in range(steps)]
-
-
-def lowered(force_n: float, unload_every: int | None, steps: int = 6, height: float = ABOVE_FACE) -> list[bool]:
-    return [z < height - 1e-9 for z in commanded_z(force_n, unload_every, steps, height)]
+    return [bool(policy.next_point(cell, obs).position[2] < height - 1e-9) for _ in range(steps)]
 
 
 def test_pressed_on_the_socket_every_other_step_does_not_lower():
@@ -158,21 +153,3 @@ def test_unloading_leaves_free_space_the_engaged_pins_and_a_null_setting_as_they
     assert lowered(4.0, None) == [True] * 6
     engaged = Z0 + SPEC.socket.insertion_depth - SPEC.execution.engaged_depth - 0.0005  # the walls hold the pins
     assert lowered(4.0, 2, height=engaged) == [True] * 6
-
-
-def test_an_unload_lift_raises_only_the_unloaded_steps_by_its_height():
-    z = commanded_z(4.0, 2, unload_lift=0.0003)
-    assert [round(v - ABOVE_FACE, 7) for v in z[1::2]] == [0.0003] * 3  # off the face: no press, no friction
-    assert all(v < ABOVE_FACE for v in z[0::2])  # the pressed steps lower as before
-    assert commanded_z(1.0, 2, unload_lift=0.0003) == commanded_z(1.0, 2)  # not pressed: no unloaded step to lift
-
-
-def test_an_unload_lift_without_unloaded_steps_is_refused(tmp_path):
-    from insertionctl.spec import SpecError
-    text = resolve_task("usb_c").read_text(encoding="utf-8")
-    bad = tmp_path / "usb_c.yaml"
-    bad.write_text(text + "execution:\n  unload_every: null\n  unload_lift_mm: 0.3\n", encoding="utf-8")
-    with pytest.raises(SpecError, match="unload_lift_mm: needs execution.unload_every"):
-        load_task(bad)
-    bad.write_text(text + "execution:\n  unload_lift_mm: 0.3\n", encoding="utf-8")
-    assert abs(load_task(bad).execution.unload_lift - 0.0003) < 1e-12

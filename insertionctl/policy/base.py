@@ -24,8 +24,7 @@ never saw a tilted tool never asks for it back, so the tilt would ratchet step b
 A fourth, with `execution.unload_every` N: pressed above the engaged depth, every Nth step
 does not lower. Pressed down, a plug resting just beyond the opening's edge is held by
 friction against the weak pull of a small correction through the wrist's spring; unloaded for
-one step, it slides (docs/decisions/0026-unload-every-other-step.md). With `unload_lift` the
-unloaded step lifts off by that much, so a yaw the walls held under the press can turn too.
+one step, it slides (docs/decisions/0026-unload-every-other-step.md).
 """
 
 from __future__ import annotations
@@ -102,8 +101,7 @@ class ResidualPolicy:
         if ex.unload_every is not None and pressed and obs.pose.position[2] >= self.z_engaged:
             self.pressed_steps += 1
             if self.pressed_steps % ex.unload_every == 0:
-                # no press this step: friction lets go, and the correction can slide the plug
-                delta[2] = 0.0 if ex.unload_lift is None else ex.unload_lift
+                delta[2] = 0.0  # no press this step: friction lets go, and the correction can slide the plug
         point = apply_correction(obs.pose, delta)
         if self.tilt_reference is not None:
             point = Pose(point.position, tilt_limited(point.rotation, self.tilt_reference, ex.tilt_limit))

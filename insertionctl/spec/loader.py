@@ -562,11 +562,6 @@ def _check_tilt_limit_without_tilt_data(execution, collection) -> Iterator[Findi
                                                 "targets corrects the tilt itself")
 
 
-def _check_unload_lift_with_unloading(execution) -> Iterator[Finding]:
-    if execution.unload_lift_mm is not None and execution.unload_every is None:
-        yield ("execution", "unload_lift_mm"), "needs execution.unload_every: with no unloaded steps there is nothing to lift"
-
-
 _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("socket", "plug"), _check_profiles),
     (("board", "socket"), _check_holes_in_board),
@@ -588,7 +583,6 @@ _CHECKS: list[tuple[tuple[str, ...], Callable[..., Iterable[Finding]]]] = [
     (("evaluation", "plug"), _check_obstacles_clear_of_the_start),
     (("evaluation", "socket"), _check_board_still_with_a_lock),
     (("execution", "collection"), _check_tilt_limit_without_tilt_data),
-    (("execution",), _check_unload_lift_with_unloading),
 ]
 
 
@@ -710,8 +704,7 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
                                  deg(e.turn_rate_deg_s), e.similarity, e.similarity_threshold, deg(e.turn_overshoot_deg),
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm),
                                  None if e.contact_step_mm is None else mm(e.contact_step_mm), e.contact_force_n,
-                                 e.unload_every, _tilt_limit(e, c),
-                                 None if e.unload_lift_mm is None else mm(e.unload_lift_mm)),
+                                 e.unload_every, _tilt_limit(e, c)),
         evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s,
                                    v.grasp, _lighting(v.lighting), _obstacles(v.obstacles),
                                    None if v.grasp_yaw_deg is None else deg(v.grasp_yaw_deg), _board_motion(v.board_motion)),

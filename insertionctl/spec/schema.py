@@ -414,10 +414,6 @@ class ExecutionDoc(_Doc):
                                      "correction can slide it where friction held it "
                                      "(docs/decisions/0026-unload-every-other-step.md). null lowers at every step, as "
                                      "Algorithm 2 is written.")
-    unload_lift_mm: PositiveLength | None = Field(
-        None, description="An unloaded step (unload_every) commands the tool this far above the height it measures "
-                          "instead of holding it, so the press lets go entirely and a turn or slide the walls held by "
-                          "friction can happen. null holds the measured height (mm).")
     tilt_limit_deg: NonNegativeAngle | None = Field(
         0.0, description="Each residual step commands the tool's tilt (about its x and y axes) within this angle of the "
                          "trial's start pose, whatever tilt it measures; 0 holds the start's tilt. A compliant wrist "

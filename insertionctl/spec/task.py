@@ -251,7 +251,6 @@ class Execution:
     contact_force: float = 2.0  # wrist |F| above which contact_step applies (N)
     unload_every: int | None = 2  # pressed above the engaged depth: every Nth step does not lower; None: never
     tilt_limit: float | None = 0.0  # residual steps command at most this tilt from the start's (rad); None: any
-    unload_lift: float | None = None  # an unloaded step lifts this far above the measured pose (m); None: holds its z
 
 
 @dataclass(frozen=True)
