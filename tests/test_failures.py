@@ -43,6 +43,22 @@ def test_a_run_folder_is_read_from_its_trials_and_spec(tmp_path):
     s = failures.run_failures(tmp_path)
     assert s["modes"]["on the face"] == 1 and s["modes"]["part-way down"] == 1  # against the deepest hole
     table = failures.table([("usb", "0", s), ("aux", "1", None)])
-    assert "| usb | 0 | 2/3 | 0 | 1 | 1 | 0 | 0 | 0 | 0.40 | 2.5 |" in table
+    assert "| usb | 0 | 2/3 | 0 | 1 | 1 | 0 | 0 | 0 | 0.40 | 2.5 | - |" in table  # no grasp in the spec
     assert "| aux | 1 | - |" in table
     assert failures.run_failures(tmp_path / "nothing") is None
+
+
+def test_failures_are_split_by_the_side_the_fresh_grasp_was_turned_to(tmp_path):
+    nominal = 0.1  # rad
+    grip = lambda turn: {"start_grip": [0.0, 0.0, 0.02, 0.0, 0.0, nominal + turn]}  # noqa: E731
+    rows = [row(success=True, **grip(-0.01)), row(success=True, **grip(-0.02)), row(**grip(-0.005)),
+            row(**grip(0.01)), row(**grip(0.015)), row(success=True, **grip(0.02))]
+    assert failures.grasp_yaw_split(rows, nominal) == ((1, 3), (2, 3))
+    assert failures.grasp_yaw_split([row()], nominal) is None  # trials from before start_grip was kept
+    write_json(tmp_path / "resolved_spec.json", {"socket": {"holes": [{"depth": DEPTH}]},
+                                                 "grasp": {"angle": [0.0, 0.0, nominal]}})
+    for r in rows:
+        append_trial(tmp_path / "trials.jsonl", r)
+    s = failures.run_failures(tmp_path)
+    assert s["grasp_yaw"] == ((1, 3), (2, 3))
+    assert failures.table([("usb_c", "0", s)]).rstrip().endswith("| 1/3 / 2/3 |")

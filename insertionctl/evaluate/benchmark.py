@@ -302,7 +302,9 @@ the face (the tips from 1 mm below its height to 2 mm above: beside the hole, on
 or tilted on it), part-way down the hole (jammed or wedged), a multi-step trial's later step
 (it inserted, then a turn or a later insert failed), left the localization region (stopped),
 or a simulator error. Offset and yaw: the plug's axis from the hole's, and its turn about it,
-at the end.
+at the end. Grasp turned - / +: failures among the trials whose fresh grasp held the plug
+turned below / above the nominal grasp's yaw. Failures gathered on one side point at a network
+that does not read the plug in the fingers, and so leaves the grasp's yaw uncorrected.
 """
 
 
