@@ -13,7 +13,7 @@ description: >
 paper: >
   The paper's cameras are RealSense D435s, whose pixels integrate light over their area; a
   point-sampled render does not.
-tasks: [usb_c, hdmi, rj45, aux, dc12v, bench/heldout/usb_b.yaml, bench/heldout/rect_plug.yaml]
+tasks: [usb_c, hdmi, rj45, aux, dc12v, ac_2pin, bench/heldout/usb_b.yaml, bench/heldout/rect_plug.yaml]
 recipe: benchmark
 seeds: [0, 1]
 edits:
