@@ -252,6 +252,9 @@ def collect(
     image_size: int = typer.Option(64, "--image-size", help="Wrist camera resolution (px)."),
     supersample: int = typer.Option(DEFAULT_SUPERSAMPLE, "--supersample", min=1, max=4,
                                     help="Render k times larger and average k x k blocks (anti-aliasing)."),
+    regrasp: bool = typer.Option(None, "--regrasp/--one-grasp",
+                                 help="A grasp per labeled iteration, or one for all (default: the spec's "
+                                      "collection.regrasp; a recipe's collect.regrasp)."),
     cell: str = typer.Option(None, "--cell", help=CELL_HELP),
     executor: str = typer.Option("local", "--executor", help=EXECUTOR_HELP),
     ray_address: str = typer.Option(None, "--ray-address", help=RAY_ADDRESS_HELP),
@@ -264,12 +267,14 @@ def collect(
     from insertionctl.collect.runner import collect as run_collect
     from insertionctl.backend import cell_config
     from insertionctl.collect.shards import ShardError
+    from insertionctl.spec.task import with_regrasp
 
     _check_seed(seed)
     ex = executor_or_exit(executor, workers, ray_address)
     cameras = _camera_config(image_size, DEFAULT_FOV_DEG, supersample)
     config = cell_config(load_cell_or_exit(cell), size=cameras.size, supersample=cameras.supersample)
     spec = _load_or_exit(task)
+    spec = with_regrasp(spec, regrasp)
     out_dir = out_dir or RunLayout.for_task(spec.name).collect
     _check(check_out_folder, out_dir)
     settings = CollectSettings(

@@ -40,7 +40,7 @@ def experiment(
     from insertionctl.experiment import (ExperimentError, list_experiments, load_experiment, resolve_experiment,
                                          stray_folders)
     from insertionctl.files import BadInput, check_out_folder
-    from insertionctl.pipeline import STAGE_KINDS, plan, run_targets
+    from insertionctl.pipeline import STAGE_KINDS, plan, run_targets, with_recipe_collection
     from insertionctl.spec import SpecError
 
     if name is None:
@@ -94,7 +94,7 @@ def experiment(
                     (picked and not any(_same_value(v, arm.value) for v in picked)):
                 continue
             spec = load(arm.task)
-            conditions = tuple((label, load(path)) for label, path in arm.conditions)
+            conditions = tuple((label, with_recipe_collection(load(path), arm.recipe)) for label, path in arm.conditions)
             for (_, path), (_, variant) in zip(arm.conditions, conditions):
                 if variant.name != spec.name:
                     bad(f"{path}: condition task {variant.name!r} is not the arm's task {spec.name!r}")

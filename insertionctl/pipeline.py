@@ -76,7 +76,14 @@ def training_tasks(spec: TaskSpec, recipe: Recipe) -> list[TaskSpec]:
         names = [n for n in names if n != spec.name]
         if not names:
             raise BadInput(f"recipe {recipe.name}: hold_out leaves no task to train on")
-    return [spec if n == spec.name else load_task(resolve_task(n)) for n in names]
+    return [spec if n == spec.name else with_recipe_collection(load_task(resolve_task(n)), recipe) for n in names]
+
+
+def with_recipe_collection(spec: TaskSpec, recipe: Recipe) -> TaskSpec:
+    """`spec` as the recipe collects it: its `collect.regrasp`, where set, replaces the task's."""
+    from insertionctl.spec.task import with_regrasp
+
+    return with_regrasp(spec, recipe.collect.regrasp)
 
 
 @dataclass(frozen=True)
@@ -103,9 +110,10 @@ def run_targets(specs: list[TaskSpec], recipe: Recipe, out: Path | None, seeds: 
     if seeds is not None and len(set(seeds)) != len(seeds):
         raise BadInput(f"--seeds: {seeds} repeats a seed")
     if len(specs) == 1 and seeds is None:
-        return [RunTarget(specs[0], recipe, Path(out) if out else RunLayout.for_task(specs[0].name).root, None)]
+        return [RunTarget(with_recipe_collection(specs[0], recipe), recipe, Path(out) if out else RunLayout.for_task(specs[0].name).root, None)]
     targets = []
     for spec in specs:
+        spec = with_recipe_collection(spec, recipe)
         for seed in seeds if seeds is not None else [None]:
             r = recipe if seed is None else dataclasses.replace(recipe, train=dataclasses.replace(recipe.train, seed=seed))
             layout = RunLayout.for_task(spec.name, out)

@@ -263,10 +263,24 @@ def test_the_robustness_study_evaluates_the_plain_network_under_every_condition(
     assert [c for c, _ in by["grasp_data"].conditions] == ["nominal"]
 
 
-def test_an_arms_task_file_is_named_by_the_tasks_name_where_the_task_is_given_as_a_file():
-    exp = load_experiment(Path(__file__).resolve().parents[1] / "bench" / "studies" / "supersample.yaml")
+def test_an_arms_task_file_is_named_by_the_tasks_name_where_the_task_is_given_as_a_file(tmp_path):
+    exp = load_experiment(_write(tmp_path, """\
+name: e
+tasks: [usb_c, bench/heldout/usb_b.yaml]
+arms:
+  - {label: plain}
+  - {label: lit, task: "bench/tasks/lighting_data/{task}.yaml"}
+"""))
     by = {(a.arm, a.base_task): a for a in exp.arms}
-    assert by[("supersampled_regrasp", "bench/heldout/usb_b.yaml")].task == "bench/tasks/regrasp/usb_b.yaml"
-    assert by[("supersampled_regrasp", "usb_c")].task == "bench/tasks/regrasp/usb_c.yaml"
-    assert by[("supersampled", "bench/heldout/usb_b.yaml")].task == "bench/heldout/usb_b.yaml"
+    assert by[("lit", "bench/heldout/usb_b.yaml")].task == "bench/tasks/lighting_data/usb_b.yaml"
+    assert by[("lit", "usb_c")].task == "bench/tasks/lighting_data/usb_c.yaml"
+    assert by[("plain", "bench/heldout/usb_b.yaml")].task == "bench/heldout/usb_b.yaml"
+
+
+def test_the_supersample_study_arms_spell_out_both_collection_settings():
+    """Its arms keep their runs whatever the recipes' defaults become."""
+    exp = load_experiment(Path(__file__).resolve().parents[1] / "bench" / "studies" / "supersample.yaml")
+    got = {(a.arm, a.recipe.collect.supersample, a.recipe.collect.regrasp) for a in exp.arms}
+    assert got == {("plain", 1, False), ("supersampled", 2, False), ("supersampled_regrasp", 2, True)}
     assert all(Path(a.task).is_file() for a in exp.arms if a.task.endswith(".yaml"))
+

@@ -141,3 +141,67 @@ def test_turning_calibrate_on_over_a_finished_training_keeps_its_weights_and_rer
     back = run(plain)
     assert json.loads((train / "stage.json").read_text())["key"] == back[1].key == first[1].key
     assert "output_offset" not in load_checkpoint(train)
+
+
+def _with_collect(tmp_path, more: str, extra: str = ""):
+    """BASE with `more` added to its collect section."""
+    path = tmp_path / "r.yaml"
+    collect = "collect: {iterations: 6, unlabeled: 10, workers: 1, image_size: 32"
+    path.write_text(extra + BASE.replace(collect, collect + (", " + more if more else "")) +
+                    "eval: {policies: [oracle], trials: 1, record: 0}\n")
+    return load_recipe(path)
+
+
+def _regrasp_copy(tmp_path) -> Path:
+    """tasks/usb_c.yaml saying collection.regrasp: true (it has no collection section)."""
+    path = tmp_path / "usb_c.yaml"
+    path.write_text(Path(resolve_task("usb_c")).read_text() + "\ncollection:\n  regrasp: true\n")
+    return path
+
+
+def test_collect_regrasp_in_a_recipe_is_the_task_file_that_says_it(tmp_path):
+    """A recipe's collect.regrasp lands in the spec, so its stages are keyed (and its data made)
+    as a task file with that collection.regrasp: an arm needs no copy of the task to vary it."""
+    from insertionctl.pipeline import run_targets
+
+    plain, copy = load_task(resolve_task("usb_c")), load_task(_regrasp_copy(tmp_path))
+    assert (plain.collection.regrasp, copy.collection.regrasp) == (False, True)
+
+    def keys(spec, collect):
+        recipe = _with_collect(tmp_path, collect)
+        (target,) = run_targets([spec], recipe, tmp_path / "run", [3])
+        return target.spec.collection.regrasp, {s.name: s.key for s in plan(target.spec, target.recipe, target.folder)}
+
+    assert keys(plain, "regrasp: true") == keys(copy, "") and keys(copy, "regrasp: false") == keys(plain, "")
+    assert keys(plain, "regrasp: true")[1] != keys(plain, "")[1]
+    # null (or left out) keeps each task's own
+    assert keys(copy, "regrasp: null") == keys(copy, "")
+
+
+def test_collect_regrasp_reaches_every_task_a_recipe_trains_on(tmp_path):
+    from insertionctl.pipeline import run_targets, training_tasks
+
+    recipe = _with_collect(tmp_path, "regrasp: true", extra="tasks: [usb_c, hdmi]\n")
+    (target,) = run_targets([load_task(resolve_task("usb_c"))], recipe, tmp_path / "run", None)
+    sources = training_tasks(target.spec, recipe)
+    assert [(s.name, s.collection.regrasp) for s in sources] == [("usb_c", True), ("hdmi", True)]
+    stages = {s.name: s for s in plan(target.spec, recipe, target.folder)}
+    assert stages["collect:hdmi"].spec.collection.regrasp and stages["collect:usb_c"].spec.collection.regrasp
+
+
+def test_collect_command_regrasp_option_overrides_the_spec(tmp_path):
+    """`collect --regrasp` / `--one-grasp`, the stage command's side of collect.regrasp."""
+    from typer.testing import CliRunner
+
+    from insertionctl.cli import app
+    from insertionctl.collect.dataset import open_dataset
+
+    made = {}
+    # each flag against a task file that says the other
+    for flag, task in (("--regrasp", "usb_c"), ("--one-grasp", str(_regrasp_copy(tmp_path)))):
+        out = tmp_path / flag.strip("-")
+        r = CliRunner().invoke(app, ["collect", "--task", task, "--iterations", "1", "--unlabeled", "0",
+                                     "--image-size", "16", "--workers", "1", "--out", str(out), flag])
+        assert r.exit_code == 0, r.output
+        made[flag] = open_dataset(out / "dataset.h5").json_attr("collection_json")["regrasp"]
+    assert made == {"--regrasp": True, "--one-grasp": False}

@@ -18,12 +18,13 @@ recipe: benchmark
 seeds: [0, 1]
 edits:
   eval: {policies: [delta], trials: 200}
+# every arm spells both settings out, so that its runs stay the same whatever the recipe's defaults
 arms:
-  - {label: plain}
-  - {label: supersampled, edits: {collect: {supersample: 2}}}
+  - {label: plain, edits: {collect: {supersample: 1, regrasp: false}}}
+  - {label: supersampled, edits: {collect: {supersample: 2, regrasp: false}}}
   # and a grasp per labeled iteration: with one grasp the plug's yaw in the image never varies,
   # so nothing makes the network read it, and a fresh grasp's yaw goes uncorrected
-  - {label: supersampled_regrasp, task: "bench/tasks/regrasp/{task}.yaml", edits: {collect: {supersample: 2}}}
+  - {label: supersampled_regrasp, edits: {collect: {supersample: 2, regrasp: true}}}
 small:
   trials: 5
   edits:

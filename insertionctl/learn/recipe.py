@@ -103,6 +103,8 @@ class CollectDoc(_Doc):
     workers: int = Field(2, ge=1, description="Collection worker processes.")
     image_size: int = Field(64, ge=16, le=512, description="Wrist camera resolution (px).")
     supersample: int = Field(1, ge=1, le=4, description="Anti-aliasing: render k x k points per pixel and average them (1: off).")
+    regrasp: bool | None = Field(None, description="A grasp per labeled iteration (the task's collection.regrasp, for "
+                                                   "every task the recipe runs); null: each task's own.")
 
 
 class EvalDoc(_Doc):
@@ -200,6 +202,7 @@ class CollectPlan:
     workers: int = 2
     image_size: int = 64
     supersample: int = 1
+    regrasp: bool | None = None  # None: the task's collection.regrasp
 
 
 @dataclass(frozen=True)
@@ -259,7 +262,7 @@ def recipe_from_doc(doc: RecipeDoc, source: str) -> Recipe:
     c = doc.collect
     v = doc.eval
     return Recipe(doc.name, doc.description, tuple(doc.tasks), doc.hold_out, train,
-                  CollectPlan(c.iterations, c.unlabeled, c.workers, c.image_size, c.supersample),
+                  CollectPlan(c.iterations, c.unlabeled, c.workers, c.image_size, c.supersample, c.regrasp),
                   EvalPlan(tuple(v.policies), v.trials, v.seed, v.record, v.bounded, v.grasp, v.regrasp, v.insert_only,
                            v.workers),
                   source, t.init)

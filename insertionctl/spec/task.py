@@ -18,7 +18,7 @@ Frames (all right-handed, z up unless stated):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 ProfileKind = Literal[
@@ -285,3 +285,12 @@ class TaskSpec:
     execution: Execution = field(default_factory=Execution)
     evaluation: Evaluation = field(default_factory=Evaluation)
     source: str = ""  # file the spec was loaded from
+
+
+def with_regrasp(spec: TaskSpec, regrasp: bool | None) -> TaskSpec:
+    """`spec` collected with a grasp per labeled iteration (True) or one for all (False); None
+    keeps the spec's own. A recipe's or a command's choice lands in the spec, not beside it, so
+    its data and keys are those of a task file that says the same."""
+    if regrasp is None or regrasp == spec.collection.regrasp:
+        return spec
+    return replace(spec, collection=replace(spec.collection, regrasp=regrasp))
