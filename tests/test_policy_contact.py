@@ -151,5 +151,42 @@ def test_pressed_on_the_socket_every_other_step_does_not_lower():
 def test_unloading_leaves_free_space_the_engaged_pins_and_a_null_setting_as_they_were():
     assert lowered(1.0, 2) == [True] * 6  # below contact_force
     assert lowered(4.0, None) == [True] * 6
-    engaged = Z0 + SPEC.socket.insertion_depth - SPEC.execution.engaged_depth - 0.0005  # the walls hold the pins
+    engaged = Z0 + SPEC.socket.insertion_depth - SPEC.socket.post_top_depth - SPEC.execution.engaged_depth - 0.0005
+    # the walls hold the pins
     assert lowered(4.0, 2, height=engaged) == [True] * 6
+
+
+def engaged_step(depth: float, engaged_from: str) -> np.ndarray:
+    """One free-space step asked for 0.1 mm in x with the pin tips `depth` below hdmi's face."""
+    ex = dataclasses.replace(SPEC.execution, engaged_from=engaged_from)
+    spec = dataclasses.replace(SPEC, execution=ex)
+    cell = SimpleNamespace(spec=spec, final_pose=Pose(np.r_[0.45, 0.0, Z0], np.eye(3)))
+    policy = ResidualPolicy("asked", lambda obs: np.r_[0.0001, 0, 0, 0, 0, 0], ex.transition_radius / ex.lowering_rate,
+                            needs_images=False)
+    here = Pose(np.r_[0.45, 0.0, Z0 + SPEC.socket.insertion_depth - depth], np.eye(3))
+    policy.start(cell, here)
+    obs = Observation(None, None, Wrench(np.zeros(3), np.zeros(3)), here, 0.0)
+    return policy.next_point(cell, obs).position - here.position
+
+
+def test_a_post_below_the_face_keeps_the_corrections_on_until_the_bore_is_past_its_top():
+    """hdmi's tongue stands 1.5 mm below the face: the shell is between the walls before its
+    bore meets the tongue, so the engaged depth counts from the tongue's top."""
+    top = SPEC.socket.post_top_depth
+    assert top == pytest.approx(0.0015)
+    between = SPEC.execution.engaged_depth + top / 2  # past the face's engaged depth, not the post's
+    assert engaged_step(between, "posts")[0] == pytest.approx(0.0001)
+    assert engaged_step(between, "face")[0] == pytest.approx(0.0)
+    deeper = SPEC.execution.engaged_depth + top + 0.0005
+    assert engaged_step(deeper, "posts")[0] == pytest.approx(0.0) == engaged_step(deeper, "face")[0]
+
+
+def test_engaged_from_keeps_the_hash_of_a_socket_without_posts():
+    """Without a post below the face both settings act alike, so keys made before it hold."""
+    from insertionctl.spec.fingerprint import spec_dict
+
+    square = load_task(resolve_task("square_peg"))
+    assert square.socket.post_top_depth == 0.0 and "engaged_from" not in spec_dict(square)["execution"]
+    assert spec_dict(SPEC)["execution"]["engaged_from"] == "posts"
+    face = dataclasses.replace(SPEC, execution=dataclasses.replace(SPEC.execution, engaged_from="face"))
+    assert spec_dict(face)["execution"]["engaged_from"] == "face"

@@ -8,7 +8,10 @@ One addition to Algorithm 2: once the pin tips are `engaged_depth` inside the ho
 only lowers. The hole's walls then hold x, y and yaw, and every residual correction the
 network still predicts becomes a force or a torque on them through the wrist's stiffness:
 a yaw correction asked for while the pins enter wedges them half-way in
-(docs/decisions/0007-engaged-depth-rule.md).
+(docs/decisions/0007-engaged-depth-rule.md). Where a post stands in the hole, the depth counts
+from the post's top (`execution.engaged_from`): the walls hold a shell before its bore meets
+the post, and a bore left where it was then lands on the post's edge
+(docs/decisions/0028-engaged-depth-below-the-posts.md).
 
 A second: while the wrist feels contact, the step moves at most `contact_step` sideways and
 does not lower while the correction asked for is larger. A plug pressed on the face and
@@ -71,9 +74,11 @@ class ResidualPolicy:
         ex = cell.spec.execution
         z0 = cell.final_pose.position[2]
         self.z_floor = z0 - ex.z_final
-        # z0 (the same prior as the floor) plus the depth is the socket's top face
+        # z0 (the same prior as the floor) plus the depth is the socket's top face; a post's
+        # top below it is where the plug's bore still has to find its way
+        below = cell.spec.socket.post_top_depth if ex.engaged_from == "posts" else 0.0
         self.z_engaged = -np.inf if ex.engaged_depth is None else \
-            z0 + cell.spec.socket.insertion_depth - ex.engaged_depth
+            z0 + cell.spec.socket.insertion_depth - below - ex.engaged_depth
         ev = cell.spec.evaluation
         self.region = Region.for_trial(target, ev.b_xy, ev.b_theta) if self.bounded else None
         held = ex.tilt_limit is not None and not self.corrects_tilt

@@ -27,6 +27,9 @@ def spec_dict(spec: TaskSpec) -> dict:
     for name in ("tilt_limit", "unload_every"):  # added later: off (None), Algorithm 2 as before
         if name in d["execution"] and d["execution"][name] is None:
             d["execution"].pop(name)
+    # added later: without a post below the face both values act alike, so those specs keep their hash
+    if spec.socket.post_top_depth == 0.0:
+        d["execution"].pop("engaged_from", None)
     if d["socket"].get("chamfer") == 0.0:  # added later: a spec without a bevel keeps its hash
         d["socket"].pop("chamfer")
     for section in ("collection", "evaluation"):  # added later: left out while off, keeping the hash

@@ -402,6 +402,11 @@ class ExecutionDoc(_Doc):
         2.0, description="Once the pin tips are this far below the socket's top face (by the known z_0), the residual step "
                          "only lowers: it stops correcting x, y and orientation, and the walls guide the plug. null applies "
                          "Delta all the way down, as Algorithm 2 is written (mm).")
+    engaged_from: Literal["face", "posts"] = Field(
+        "posts", description="Where engaged_depth_mm counts from: the socket's top face, or the top of the deepest post "
+                             "standing in a hole (the face where there is none). A shell around a post is held by the "
+                             "outer walls before its bore meets the post, so corrections that stop at the face's "
+                             "engaged depth leave the bore to land on the post's top edge.")
     contact_step_mm: PositiveLength | None = Field(
         0.3, description="While the wrist feels contact (contact_force_n), each residual step moves the plug at most this "
                          "far sideways, and does not lower while the correction it was asked for is larger: a plug "

@@ -108,6 +108,12 @@ class Socket:
     lock: Lock | None = None
     chamfer: float = 0.0  # 45-degree entry bevel on every hole's top edge, this wide and deep (m)
 
+    @property
+    def post_top_depth(self) -> float:
+        """Depth of the deepest post top below the top face (m), 0 without posts: the last edge a
+        plug's bore has to find."""
+        return max((h.depth - p.height for h in self.holes for p in h.posts), default=0.0)
+
 
 @dataclass(frozen=True)
 class Board:
@@ -251,6 +257,7 @@ class Execution:
     contact_force: float = 2.0  # wrist |F| above which contact_step applies (N)
     unload_every: int | None = 2  # pressed above the engaged depth: every Nth step does not lower; None: never
     tilt_limit: float | None = 0.0  # residual steps command at most this tilt from the start's (rad); None: any
+    engaged_from: Literal["face", "posts"] = "posts"  # engaged_depth counts from the face, or below the deepest post top
 
 
 @dataclass(frozen=True)
