@@ -225,7 +225,7 @@ def test_conditions_evaluate_the_same_network_under_other_task_files(small_run, 
 name: e
 tasks: [ac_2pin]
 edits:
-  collect: {unlabeled: 0, image_size: 32}
+  collect: {unlabeled: 0, image_size: 32, supersample: 1, regrasp: false}
   eval: {policies: [delta], trials: 5, record: 0}
   train: {image_size: 32, batch_size: 16, steps: 40, eval_every: 20}
 sweep: {field: collect.iterations, values: [10]}
@@ -284,3 +284,26 @@ def test_the_supersample_study_arms_spell_out_both_collection_settings():
     assert got == {("plain", 1, False), ("supersampled", 2, False), ("supersampled_regrasp", 2, True)}
     assert all(Path(a.task).is_file() for a in exp.arms if a.task.endswith(".yaml"))
 
+
+
+@pytest.mark.parametrize("path", [*list_experiments(), Path(__file__).resolve().parents[1] / "bench" / "studies" /
+                                  "zoom.yaml"], ids=lambda p: p.stem)
+def test_experiments_measured_before_the_default_collection_changed_keep_their_stage_keys(path, tmp_path):
+    """Their pages were made with one grasp and point-sampled views; each pins that collection, so
+    its stages are keyed as under the recipe it named then (decisions/0027)."""
+    import dataclasses
+
+    from insertionctl.pipeline import plan, run_targets
+    from insertionctl.spec import load_task
+
+    def keys(spec, recipe):
+        (t,) = run_targets([spec], recipe, tmp_path, [0])
+        return {s.name: s.key for s in plan(t.spec, t.recipe, t.folder)}
+
+    exp = load_experiment(path)
+    for arm in exp.arms:
+        then = dataclasses.replace(arm.recipe, collect=dataclasses.replace(arm.recipe.collect, supersample=1,
+                                                                           regrasp=None))
+        spec = load_task(resolve_task(arm.task) if not arm.task.endswith(".yaml") else arm.task)
+        assert not spec.collection.regrasp
+        assert keys(spec, arm.recipe) == keys(spec, then), arm.label

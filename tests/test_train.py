@@ -56,8 +56,13 @@ def test_shipped_recipes_load():
     assert precise.train == dataclasses.replace(t, steps=1200, axis_weights=(1.0, 1.0, 2.0, 1.0, 1.0, 8.0),
                                                 calibrate=False)
     assert t.calibrate and load_recipe(resolve_recipe("benchmark")).train == t
-    assert precise.collect == dataclasses.replace(default.collect, supersample=2)
-    assert t.axis_weights == paper.train.axis_weights == (1.0,) * 6 and default.collect.supersample == 1
+    # its collection stays the one grasp it was measured on; the default's reads a grasp per iteration
+    assert precise.collect == dataclasses.replace(default.collect, regrasp=False)
+    assert t.axis_weights == paper.train.axis_weights == (1.0,) * 6
+    # every recipe that says it collects as the default does (decisions/0027)
+    for name in ("default", "benchmark", "compare", "transfer"):
+        c = load_recipe(resolve_recipe(name)).collect
+        assert (c.supersample, c.regrasp, c.iterations, c.unlabeled) == (2, True, None, None), name
 
 
 def test_axis_weights_scale_each_axis_of_the_regression_losses(dataset, tmp_path):

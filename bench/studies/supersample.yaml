@@ -1,8 +1,9 @@
 # Anti-aliasing at no training cost: the benchmark recipe as it is, and with each 64 px image
 # rendered at 2 x 2 points per pixel and averaged (collect.supersample 2). `insertionctl
 # experiment bench/studies/supersample.yaml --out runs/studies/supersample --report
-# docs/results/supersample`; the plain arm is the benchmark's own runs where
-# runs/studies/supersample/plain links to runs/bench.
+# docs/results/supersample`. The plain arm is the benchmark recipe as it was before
+# decisions/0027 (one grasp, point-sampled views); the supersampled_regrasp arm is its
+# collection since.
 name: supersample
 description: >
   Anti-aliased views at the network's own size. The benchmark's collection, training and 200

@@ -15,6 +15,8 @@ tasks: [usb_c, rj45, hdmi, aux, dc12v, bench/heldout/usb_b.yaml, bench/heldout/r
 recipe: benchmark
 seeds: [0]
 edits:
+  # one grasp, point-sampled views: the collection its results page was made from (decisions/0027)
+  collect: {supersample: 1, regrasp: false}
   eval: {policies: [delta], trials: 200}
 arms:
   - {label: plain}

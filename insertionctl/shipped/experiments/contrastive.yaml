@@ -12,6 +12,8 @@ tasks: [ac_2pin, usb, pulley_triangle]
 recipe: default
 seeds: [0]
 edits:
+  # one grasp, point-sampled views: the collection its results page was made from (decisions/0027)
+  collect: {supersample: 1, regrasp: false}
   eval: {policies: [delta, relation], trials: 50, record: 1}
 arms:
   - {label: without, edits: {train: {loss_weights: {contrastive: 0.0}}}}

@@ -14,6 +14,8 @@ tasks: [square_peg]
 recipe: default
 seeds: [0]
 edits:
+  # one grasp, point-sampled views: the collection its results page was made from (decisions/0027)
+  collect: {supersample: 1, regrasp: false}
   eval: {policies: [delta, relation], trials: 50, record: 2}
 arms:
   - {label: plain, conditions: [lighting, obstacles, grasp_yaw, board_motion]}

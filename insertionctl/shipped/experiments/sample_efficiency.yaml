@@ -12,7 +12,8 @@ tasks: [ac_2pin, usb]
 recipe: default
 seeds: [0]
 edits:
-  collect: {unlabeled: 0}
+  # one grasp, point-sampled views: the collection its results page was made from (decisions/0027)
+  collect: {unlabeled: 0, supersample: 1, regrasp: false}
   eval: {policies: [delta], trials: 50, record: 1}
 sweep:
   field: collect.iterations

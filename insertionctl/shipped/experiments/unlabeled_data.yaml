@@ -13,7 +13,8 @@ tasks: [ac_2pin, usb]
 recipe: default
 seeds: [0]
 edits:
-  collect: {iterations: 20}
+  # one grasp, point-sampled views: the collection its results page was made from (decisions/0027)
+  collect: {iterations: 20, supersample: 1, regrasp: false}
   eval: {policies: [delta, relation], trials: 50, record: 1}
 arms:
   - {label: no_term, edits: {collect: {unlabeled: 0}}}

@@ -16,6 +16,10 @@ train:
   calibrate: true  # the heads' mean error on plain images, added back (decisions/0023)
 collect:
   workers: 2
+  # anti-aliased views and a grasp per labeled iteration, so the network reads the plug in the
+  # fingers (decisions/0027)
+  supersample: 2
+  regrasp: true
 eval:
   policies: [delta, straight, spiral, oracle]
   trials: 100

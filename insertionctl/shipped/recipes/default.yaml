@@ -4,7 +4,9 @@ description: >
   Laptop-CPU schedule. One network with the Delta and Relation losses, batch 64 sharing one
   augmentation draw. The contrastive term, erase and random convolution are off: in this
   simulation they kept the network from learning yaw
-  (docs/decisions/0008-no-contrastive-term-by-default.md); the paper recipe has them.
+  (docs/decisions/0008-no-contrastive-term-by-default.md); the paper recipe has them. Every
+  camera image is rendered 2 x 2 points per pixel and averaged, and each labeled iteration
+  holds the plug in its own grasp (docs/decisions/0027-supersampled-views-and-a-grasp-per-iteration.md).
 train:
   image_size: 64
   batch_size: 64
@@ -16,5 +18,9 @@ train:
   calibrate: true  # the heads' mean error on plain images, added back (decisions/0023)
 collect:
   workers: 2
+  # anti-aliased views and a grasp per labeled iteration, so the network reads the plug in the
+  # fingers (decisions/0027)
+  supersample: 2
+  regrasp: true
 eval:
   workers: 2

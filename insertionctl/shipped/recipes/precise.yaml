@@ -3,10 +3,11 @@
 # `insertionctl run --task square_peg --recipe precise`
 name: precise
 description: >
-  The default recipe with 2 x 2 anti-aliased camera images, the Delta and Relation losses
-  weighting z by 2 and yaw by 8 (labels are normalised per axis), and 1200 steps. It lowers
-  the yaw error on unseen data, which point-sampled images hide under a pixel; check it in
-  closed loop before preferring it to the default
+  The default recipe's terms with the Delta and Relation losses weighting z by 2 and yaw by 8
+  (labels are normalised per axis) and 1200 steps, on 2 x 2 anti-aliased camera images of one
+  grasp for all the data (the collection of decision 0015, made before the default took a
+  grasp per iteration). It lowers the yaw error on unseen data, which point-sampled images
+  hide under a pixel; check it in closed loop before preferring it to the default
   (docs/decisions/0015-anti-aliasing-and-precise-recipe.md).
 train:
   image_size: 64
@@ -20,3 +21,4 @@ train:
 collect:
   workers: 2
   supersample: 2
+  regrasp: false

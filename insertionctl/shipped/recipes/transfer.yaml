@@ -20,6 +20,8 @@ train:
   augment: {regression: 1.0, erase: 0.0, random_conv: 0.0}
 collect:
   workers: 2
+  supersample: 2  # the default collection of each task (decisions/0027)
+  regrasp: true
 eval:
   policies: [relation, delta]
   trials: 50
