@@ -397,7 +397,7 @@ learned peak force at most 1/3 of the spiral search's (the last column, seeds po
 def markdown(b: Benchmark, report_command: str) -> str:
     made, from_folders = run_command(b)
     how = "recipe as recorded in the runs' recipe.json" if from_folders else \
-        "recipe not recorded in the folders; the benchmark recipe assumed"
+        "recipe not recorded in the folders, or not the same in all of them; the benchmark recipe assumed"
     if b.made_in is not None:
         how += f"; their small files kept in {b.root} by `bench/benchmark.py --records`, one session's rows at a time"
     return (f"# Benchmark\n\nRegenerate this file: `{report_command}`\n\n"
