@@ -305,6 +305,22 @@ def test_records_grow_session_by_session_and_report_like_the_runs(tmp_path):
     assert row_of((tmp_path / "rep" / "benchmark.md").read_text(), "usb")[-2] == "no"  # 150/200 on seed 1
 
 
+def test_rows_made_under_other_recipes_are_named_row_by_row(tmp_path):
+    root = make_benchmark(tmp_path / "bench")
+    f = root / "usb" / "seed1" / "eval" / "delta" / "recipe.json"
+    f.write_text(f.read_text().replace('"name": "benchmark"', '"name": "supersampled_regrasp"'))
+    assert '"supersampled_regrasp"' in f.read_text()
+    b = benchmark.build(find_summaries([root]))
+    assert b.recipe is None and benchmark.run_command(b) == (
+        f"insertionctl run tasks/ac_2pin.yaml tasks/usb.yaml --seeds 0,1 --recipe benchmark --out {root}", False)
+    md = benchmark.markdown(b, "insertionctl report bench --out rep")
+    assert "not the same in all of them (each row's is in the last table)" in md
+    prov = md.split("## Where each row was measured")[1]
+    usb1 = next(line for line in prov.splitlines() if line.startswith("| usb | 1 |"))
+    assert usb1.split("|")[4].strip() == "supersampled_regrasp"
+    assert row_of(prov, "usb")[3] == "benchmark" and row_of(prov, "ac_2pin")[3] == "benchmark"
+
+
 def test_a_records_marker_that_names_no_runs_is_one_line_and_exit_2(tmp_path):
     root = make_benchmark(tmp_path / "bench")
     (root / "records.json").write_text("[]")

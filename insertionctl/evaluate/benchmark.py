@@ -132,14 +132,18 @@ def task_validation(v: dict, task: str) -> dict:
     return {**v, **own} if own and isinstance(own.get("delta"), dict) else v
 
 
+def recipe_of(eval_folder: Path) -> str | None:
+    """The recipe named in an evaluation's recipe.json, None where it names none."""
+    try:
+        name = json.loads((eval_folder / "recipe.json").read_text())["name"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return name if isinstance(name, str) else None
+
+
 def _recipe_name(runs: list[Run]) -> str | None:
-    names = set()
-    for r in runs:
-        try:
-            names.add(json.loads((r.file.parent / "recipe.json").read_text())["name"])
-        except (OSError, ValueError, KeyError, TypeError):
-            return None
-    return names.pop() if len(names) == 1 else None
+    names = {recipe_of(r.file.parent) for r in runs}
+    return names.pop() if len(names) == 1 and None not in names else None
 
 
 def _root(runs: list[Run]) -> Path:
@@ -352,10 +356,10 @@ policy; the excess over it is the policy's.
 
 
 def provenance_table(b: Benchmark) -> str:
-    """Per task and seed: the commit that ran the learned policy's trials (rows kept in a
-    records folder can come from several sessions) and every stage's wall time."""
-    lines = ["| task | seed | code | collect (s) | train (s) | learned eval (s) | spiral (s) | oracle (s) |",
-             "|" + "---|" * 8]
+    """Per task and seed: the commit and the recipe that ran the learned policy's trials (rows
+    kept in a records folder can come from several sessions) and every stage's wall time."""
+    lines = ["| task | seed | code | recipe | collect (s) | train (s) | learned eval (s) | spiral (s) | oracle (s) |",
+             "|" + "---|" * 9]
     total = 0.0
     folders = {(r.task, r.seed): r.folder for r in [*b.learned.values(), *b.spiral.values(), *b.oracle.values()]}
     for task, seed in sorted(folders, key=lambda k: (k[0], _seed_order(k[1]))):
@@ -367,7 +371,8 @@ def provenance_table(b: Benchmark) -> str:
         times = [records.seconds(st) for st in stages]
         total += sum(t for t in times if t is not None)
         code = records.commit_label(stages[2] or stages[1])
-        lines.append("| " + " | ".join([task, "-" if seed is None else str(seed), code,
+        recipe = recipe_of(learned.file.parent) if learned else None
+        lines.append("| " + " | ".join([task, "-" if seed is None else str(seed), code, recipe or "-",
                                         *(num(t, ".0f") for t in times)]) + " |")
     return "\n".join(lines) + f"\n\nStage wall times above sum to {total / 3600:.1f} h on the machine that ran them.\n"
 
@@ -397,7 +402,8 @@ learned peak force at most 1/3 of the spiral search's (the last column, seeds po
 def markdown(b: Benchmark, report_command: str) -> str:
     made, from_folders = run_command(b)
     how = "recipe as recorded in the runs' recipe.json" if from_folders else \
-        "recipe not recorded in the folders, or not the same in all of them; the benchmark recipe assumed"
+        "recipe not recorded in the folders, or not the same in all of them (each row's is in the last table); " \
+        "the benchmark recipe assumed"
     if b.made_in is not None:
         how += f"; their small files kept in {b.root} by `bench/benchmark.py --records`, one session's rows at a time"
     return (f"# Benchmark\n\nRegenerate this file: `{report_command}`\n\n"
