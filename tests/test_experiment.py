@@ -285,7 +285,6 @@ def test_the_supersample_study_arms_spell_out_both_collection_settings():
     assert all(Path(a.task).is_file() for a in exp.arms if a.task.endswith(".yaml"))
 
 
-
 @pytest.mark.parametrize("path", [*list_experiments(), Path(__file__).resolve().parents[1] / "bench" / "studies" /
                                   "zoom.yaml"], ids=lambda p: p.stem)
 def test_experiments_measured_before_the_default_collection_changed_keep_their_stage_keys(path, tmp_path):
