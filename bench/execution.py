@@ -44,10 +44,14 @@ def parse_variant(text: str) -> tuple[str, dict]:
     return name, values
 
 
-def variant_task(task: str, values: dict, folder: Path) -> Path:
-    """A copy of the task file with `values` set under execution; same name, so the same trials."""
+def variant_task(task: str, values: dict, folder: Path, regrasp: bool | None = None) -> Path:
+    """A copy of the task file with `values` set under execution; same name, so the same trials.
+    `regrasp`: the run's collection.regrasp, which its recipe may have set in place of the
+    file's, so a copy that sets nothing is the run's own spec."""
     doc = yaml.safe_load(task_file(task).read_text())
     doc.setdefault("execution", {}).update(values)
+    if regrasp is not None:
+        doc.setdefault("collection", {})["regrasp"] = bool(regrasp)
     out = folder / f"{task}.yaml"  # a task file is named after its task
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(yaml.safe_dump(doc, sort_keys=False))
@@ -71,7 +75,7 @@ def main() -> None:
         row = [task, policy]
         for name, values in variants:
             folder = args.out / task / name
-            file = variant_task(task, values, args.out / task / f"{name}_task")
+            file = variant_task(task, values, args.out / task / f"{name}_task", spec["collection"].get("regrasp"))
             own = run / "eval" / policy
             if not values and (own / "summary.json").is_file() and \
                     json.loads((own / "summary.json").read_text()).get("spec_hash") == spec_hash(load_task(file)):
