@@ -109,6 +109,8 @@ def main() -> None:
     ap.add_argument("--task", help="task file (default: the shipped task or bench/heldout/TASK.yaml)")
     ap.add_argument("--rollouts", type=int, default=100)
     ap.add_argument("--steps", type=int, default=300, help="fine-tuning steps")
+    ap.add_argument("--lr", type=float, default=None, help="fine-tuning learning rate (default: the recipe's)")
+    ap.add_argument("--threads", type=int, default=None, help="training threads (default: the recipe's)")
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--trial-seed", type=int, default=0, help="the evaluation's seed (the run's own is 0)")
     ap.add_argument("--out", type=Path, default=Path("runs/dagger"))
@@ -132,6 +134,7 @@ def main() -> None:
     recipe = yaml.safe_load(Path(resolve_recipe("benchmark")).read_text())
     recipe["name"] = "dagger_finetune"
     recipe["train"].update(seed=train_seed, steps=args.steps)
+    recipe["train"].update({k: v for k, v in (("lr", args.lr), ("threads", args.threads)) if v is not None})
     (out / "recipe.yaml").write_text(yaml.safe_dump(recipe, sort_keys=False))
     py = [sys.executable, "-m", "insertionctl"]
     if not (out / "train" / "stage.json").is_file() and not (out / "train" / "policy.json").is_file():
