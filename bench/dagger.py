@@ -123,9 +123,12 @@ def main() -> None:
     train_seed = int(json.loads((run / "train" / "recipe.json").read_text())["train"]["seed"])
     out = args.out / name / run.name
     rollouts = out / "rollouts" / "dataset.h5"
-    model = LearnedModel(run / "train")
-    if not rollouts.is_file():
-        records, errors, inserted = roll_out(spec, model, args.rollouts, 100 + train_seed)
+    if rollouts.is_file():  # made by an earlier call: only with the same number of rollouts
+        made = json.loads(open_dataset(rollouts).attrs["dagger_json"])["rollouts"]
+        if made != args.rollouts:
+            raise SystemExit(f"{rollouts}: holds {made} rollouts, not {args.rollouts}; give another --out")
+    else:
+        records, errors, inserted = roll_out(spec, LearnedModel(run / "train"), args.rollouts, 100 + train_seed)
         write_rollouts(rollouts, run / "collect" / "dataset.h5", records,
                        {"from": str(run / "train"), "rollouts": args.rollouts, "trial_seed": 100 + train_seed,
                         "inserted": inserted})
@@ -137,10 +140,10 @@ def main() -> None:
     recipe["train"].update({k: v for k, v in (("lr", args.lr), ("threads", args.threads)) if v is not None})
     (out / "recipe.yaml").write_text(yaml.safe_dump(recipe, sort_keys=False))
     py = [sys.executable, "-m", "insertionctl"]
-    if not (out / "train" / "stage.json").is_file() and not (out / "train" / "policy.json").is_file():
-        subprocess.run(py + ["train", "--task", f"{task},{task}", "--dataset", str(run / "collect" / "dataset.h5"),
-                             "--dataset", str(rollouts), "--init", str(run / "train"), "--recipe", str(out / "recipe.yaml"),
-                             "--out", str(out / "train")], cwd=ROOT, check=True)
+    # `train` resumes a stopped fine-tuning from its checkpoint, and leaves a finished one be
+    subprocess.run(py + ["train", "--task", f"{task},{task}", "--dataset", str(run / "collect" / "dataset.h5"),
+                         "--dataset", str(rollouts), "--init", str(run / "train"), "--recipe", str(out / "recipe.yaml"),
+                         "--out", str(out / "train")], cwd=ROOT, check=True)
     ev = out / "eval" / "delta"
     if not (ev / "summary.json").is_file():
         subprocess.run(py + ["eval", "--task", str(task), "--policy", "delta", "--checkpoint", str(out / "train"),
