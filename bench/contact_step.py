@@ -9,7 +9,7 @@ value, on the same trials.
 For every task with a network in RUNS/TASK/seedS/train (what `insertionctl run ... --seeds S
 --out RUNS` leaves; a shipped task, or a held-out connector of bench/heldout/), the "on"
 trials are the run's own eval stage where it ran with the step, else `insertionctl eval`
-makes them in OUT/TASK/on. The "off" trials are OUT/TASK/off, made
+makes them in OUT/TASK/seedS/on. The "off" trials are OUT/TASK/seedS/off, made
 by `insertionctl eval` from a copy of the task file with the step set to null unless that
 folder holds them already (an eval stage of code older than the option, which behaves as
 null, can be copied there). Prints a Markdown table, and with --page writes it headed by this
@@ -53,7 +53,12 @@ def off_task(task: str, folder: Path) -> Path:
 
 
 def evaluate(task_file: str, policy: str, checkpoint: Path, trials: int, out: Path) -> Path:
-    if not (out / "summary.json").is_file():
+    summary = out / "summary.json"
+    if summary.is_file():  # trials of another network in the folder would be reported as this one's
+        made_by = json.loads(summary.read_text()).get("checkpoint")
+        if Path(made_by or "").resolve() != Path(checkpoint).resolve():
+            raise SystemExit(f"{out}: holds the trials of {made_by}, not of {checkpoint}; give another --out")
+    else:
         cmd = [sys.executable, "-m", "insertionctl", "eval", "--task", task_file, "--policy", policy,
                "--checkpoint", str(checkpoint), "--trials", str(trials), "--workers", "2", "--out", str(out)]
         print("$ " + shlex.join(cmd[2:]), flush=True)
@@ -74,13 +79,18 @@ def cells(folder: Path) -> list[str]:
     return [f"{s['successes']}/{s['trials']}", num(s.get("time_mean_s")), num(s.get("peak_force_mean_n"), ".1f"), modes]
 
 
-def network_args(doc: str, runs: list[Path], out: Path, extra=()) -> tuple[argparse.Namespace, dict, list[str]]:
+def network_args(doc: str, runs: list[Path], out: Path, extra=(), several_seeds: bool = False
+                 ) -> tuple[argparse.Namespace, dict, list[str]]:
     """The options of a script that compares each trained network of some run folders with a
     variant of itself: (args, {task: run root}, the tasks to compare). `extra`: more options,
-    as (names, keyword arguments) of `add_argument`."""
+    as (names, keyword arguments) of `add_argument`. `several_seeds`: --seeds takes a list, and
+    the runs are keyed (task, seed)."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--runs", type=Path, nargs="+", default=runs, help="run folders holding TASK/seedS")
-    ap.add_argument("--seed", type=int, default=0)
+    if several_seeds:
+        ap.add_argument("--seeds", "--seed", dest="seeds", default="0", help="training seeds, e.g. 0,1")
+    else:
+        ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tasks", default=None, help="a,b: these tasks (default: every task with a network in RUNS)")
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--out", type=Path, default=out)
@@ -88,10 +98,24 @@ def network_args(doc: str, runs: list[Path], out: Path, extra=()) -> tuple[argpa
     for names, kwargs in extra:
         ap.add_argument(*names, **kwargs)
     args = ap.parse_args()
-    # a finished training only (its stage.json): a stopped one leaves a policy of its last checkpoint
-    found = {p.parents[2].name: p.parents[3] for root in args.runs
-             for p in sorted(root.glob(f"*/seed{args.seed}/train/policy.json")) if (p.parent / "stage.json").is_file()}
+    if several_seeds:
+        try:
+            args.seeds = [int(v) for v in args.seeds.split(",")]
+        except ValueError:
+            ap.error(f"--seeds {args.seeds!r}: give whole numbers, e.g. 0,1")
+        found = {}
+        for seed in args.seeds:
+            found.update({(task, seed): root for task, root in find_networks(args.runs, seed).items()})
+        return args, found, args.tasks.split(",") if args.tasks else sorted({task for task, _ in found})
+    found = find_networks(args.runs, args.seed)
     return args, found, args.tasks.split(",") if args.tasks else list(found)
+
+
+def find_networks(roots: list[Path], seed: int) -> dict[str, Path]:
+    """{task: the run folder holding TASK/seedS with a finished training}; a stopped one
+    (no stage.json) leaves a policy of its last checkpoint, and is left out."""
+    return {p.parents[2].name: p.parents[3] for root in roots
+            for p in sorted(root.glob(f"*/seed{seed}/train/policy.json")) if (p.parent / "stage.json").is_file()}
 
 
 def main() -> None:
@@ -104,10 +128,10 @@ def main() -> None:
         run = runs[task] / task / seed
         spec = json.loads((run / "collect" / "resolved_spec.json").read_text())
         policy = spec["execution"]["policy"]
-        off = evaluate(str(off_task(task, args.out / task)), policy, run / "train", args.trials, args.out / task / "off")
+        off = evaluate(str(off_task(task, args.out / task)), policy, run / "train", args.trials, args.out / task / seed / "off")
         on = run / "eval" / policy
         if not (on / "summary.json").is_file() or stepless(on):
-            on = evaluate(str(task_file(task)), policy, run / "train", args.trials, args.out / task / "on")
+            on = evaluate(str(task_file(task)), policy, run / "train", args.trials, args.out / task / seed / "on")
         lines.append("| " + " | ".join([task, policy, *cells(off), *cells(on)]) + " |")
     write_table(lines, args.page, "The contact step, off and on")
 

@@ -2,12 +2,12 @@
 file's `execution` section, on the same trials.
 
     PYTHONPATH=. python bench/execution.py --variant algorithm2:tilt_limit_deg=null,unload_every=null
-        --variant default: [--runs runs/bench ...] [--seed 0] [--tasks a,b] [--trials 200]
+        --variant default: [--runs runs/bench ...] [--seeds 0,1] [--tasks a,b] [--trials 200]
         [--out runs/execution] [--page docs/results/execution_supersample.md]
 
 A variant is NAME:KEY=VALUE,KEY=VALUE (YAML values, so `null` is None); `NAME:` alone is the
 task file as it is. For every task with a network in RUNS/TASK/seedS/train, each variant's
-trials are OUT/TASK/NAME, made by `insertionctl eval` from a copy of the task file with those
+trials are OUT/TASK/seedS/NAME, made by `insertionctl eval` from a copy of the task file with those
 keys set, unless that folder holds them already. A variant that sets nothing reuses the run's
 own eval stage when it ran with the same task settings. Execution settings change no collected
 sample and no weight, so the rows differ only in how the network's answers are followed.
@@ -21,6 +21,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,32 +60,52 @@ def variant_task(task: str, values: dict, folder: Path, regrasp: bool | None = N
 
 
 def main() -> None:
-    args, runs, tasks = network_args(__doc__, [Path("runs/bench")], Path("runs/execution"),
+    args, runs, tasks = network_args(__doc__, [Path("runs/bench")], Path("runs/execution"), several_seeds=True,
                                      extra=[(("--variant",), {"action": "append", "required": True,
                                                               "help": "NAME:KEY=VALUE,... (repeat)"})])
     variants = [parse_variant(v) for v in args.variant]
-    seed = f"seed{args.seed}"
-    head = ["task", "policy"]
+    head = ["task", "seed", "policy"]
     for name, _ in variants:
         head += [f"{name}: success", f"{name}: time (s)", f"{name}: peak force (N)", f"{name}: failures"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    totals = np.zeros((len(variants), 2), dtype=int)  # successes, trials
     for task in tasks:
-        run = runs[task] / task / seed
-        spec = json.loads((run / "collect" / "resolved_spec.json").read_text())
-        policy = spec["execution"]["policy"]
-        row = [task, policy]
-        for name, values in variants:
-            folder = args.out / task / name
-            file = variant_task(task, values, args.out / task / f"{name}_task", spec["collection"].get("regrasp"))
-            own = run / "eval" / policy
-            if not values and (own / "summary.json").is_file() and \
-                    json.loads((own / "summary.json").read_text()).get("spec_hash") == spec_hash(load_task(file)):
-                folder = own
-            else:
-                evaluate(str(file), policy, run / "train", args.trials, folder)
-            row += cells(folder)
-        lines.append("| " + " | ".join(row) + " |")
+        for s in args.seeds:
+            if (task, s) not in runs:
+                print(f"{task}: no finished training at seed {s} in {', '.join(map(str, args.runs))}; left out")
+                continue
+            line, counts = variant_row(task, s, runs[(task, s)], variants, args)
+            lines.append(line)
+            totals += counts
+    if len(lines) > 3:  # more than one network: the variants' trials pooled
+        pooled = ["all", "", ""]
+        for n, t in totals:
+            pooled += [f"{n}/{t}", "", "", ""]
+        lines.append("| " + " | ".join(pooled) + " |")
     write_table(lines, args.page, "Execution settings, side by side")
+
+
+def variant_row(task: str, s: int, root: Path, variants: list[tuple[str, dict]], args) -> tuple[str, list]:
+    """One network's table row, each variant's trials made unless they are there, and each
+    variant's (successes, trials)."""
+    seed = f"seed{s}"
+    run = root / task / seed
+    spec = json.loads((run / "collect" / "resolved_spec.json").read_text())
+    policy = spec["execution"]["policy"]
+    row, counts = [task, str(s), policy], []
+    for name, values in variants:
+        folder = args.out / task / seed / name
+        file = variant_task(task, values, args.out / task / f"{name}_task", spec["collection"].get("regrasp"))
+        own = run / "eval" / policy
+        if not values and (own / "summary.json").is_file() and \
+                json.loads((own / "summary.json").read_text()).get("spec_hash") == spec_hash(load_task(file)):
+            folder = own
+        else:
+            evaluate(str(file), policy, run / "train", args.trials, folder)
+        row += cells(folder)
+        summary = json.loads((folder / "summary.json").read_text())
+        counts.append((summary["successes"], summary["trials"]))
+    return "| " + " | ".join(row) + " |", counts
 
 
 if __name__ == "__main__":
