@@ -190,3 +190,51 @@ def test_engaged_from_keeps_the_hash_of_a_socket_without_posts():
     assert spec_dict(SPEC)["execution"]["engaged_from"] == "posts"
     face = dataclasses.replace(SPEC, execution=dataclasses.replace(SPEC.execution, engaged_from="face"))
     assert spec_dict(face)["execution"]["engaged_from"] == "face"
+
+
+def gained_step(asked: np.ndarray, force_n: float, gain: float | None) -> Pose:
+    """The pose one step commands from (0.45, 0, ABOVE_FACE), asked for `asked`, with
+    `execution.contact_gain` = `gain`."""
+    ex = dataclasses.replace(SPEC.execution, contact_gain=gain)
+    spec = dataclasses.replace(SPEC, execution=ex)
+    cell = SimpleNamespace(spec=spec, final_pose=Pose(np.r_[0.45, 0.0, Z0], np.eye(3)))
+    policy = ResidualPolicy("asked", lambda obs: asked, ex.transition_radius / ex.lowering_rate, needs_images=False)
+    here = Pose(np.r_[0.45, 0.0, ABOVE_FACE], np.eye(3))
+    policy.start(cell, here)
+    obs = Observation(None, None, Wrench(np.r_[0.0, 0.0, -force_n], np.zeros(3)), here, 0.0)
+    return policy.next_point(cell, obs)
+
+
+def test_pressed_a_contact_gain_takes_its_fraction_of_x_y_and_yaw_before_the_contact_step_judges_it():
+    from insertionctl.pose import rotvec_from_rotation
+
+    asked = np.r_[0.0004, 0.0, 0.0, 0.0, 0.0, np.radians(1.0)]
+    here = np.r_[0.45, 0.0, ABOVE_FACE]
+    whole = gained_step(asked, 4.0, None)
+    # 0.4 mm is more than the 0.3 mm contact step: it slides 0.3 mm and does not lower
+    assert whole.position[0] - here[0] == pytest.approx(0.0003, abs=1e-9) and whole.position[2] == pytest.approx(here[2])
+    half = gained_step(asked, 4.0, 0.5)
+    # half of it is within the contact step: taken as it is, and the plug is pressed down
+    assert half.position[0] - here[0] == pytest.approx(0.0002, abs=1e-9) and half.position[2] < here[2] - 1e-4
+    assert rotvec_from_rotation(half.rotation)[2] == pytest.approx(np.radians(0.5), abs=1e-6)
+    assert rotvec_from_rotation(whole.rotation)[2] == pytest.approx(np.radians(1.0), abs=1e-6)
+    free = gained_step(asked, 1.0, 0.5)  # below contact_force: the whole answer
+    assert free.position[0] - here[0] == pytest.approx(0.0004, abs=1e-9)
+    assert rotvec_from_rotation(free.rotation)[2] == pytest.approx(np.radians(1.0), abs=1e-6)
+
+
+def test_contact_gain_is_read_from_yaml_keeps_the_hash_while_unset_and_refuses_0(tmp_path):
+    from insertionctl.spec.errors import SpecError
+    from insertionctl.spec.fingerprint import spec_dict
+
+    assert SPEC.execution.contact_gain is None and "contact_gain" not in spec_dict(SPEC)["execution"]
+    text = resolve_task("hdmi").read_text()
+    for value, ok in (("0.5", True), ("0", False), ("1.5", False)):
+        path = tmp_path / "hdmi.yaml"
+        path.write_text(text + f"\nexecution:\n  contact_gain: {value}\n")
+        if ok:
+            spec = load_task(path)
+            assert spec.execution.contact_gain == 0.5 and spec_dict(spec)["execution"]["contact_gain"] == 0.5
+        else:
+            with pytest.raises(SpecError, match="contact_gain"):
+                load_task(path)

@@ -426,6 +426,13 @@ class ExecutionDoc(_Doc):
                          "what it yielded, and a network trained without tilt (collection.tilt0_deg 0) never asks it "
                          "back. Left out, it is null where collection.tilt0_deg is above 0 (the network then corrects "
                          "tilt itself). null steps from the tilt the wrist reads, as Algorithm 2 is written (deg).")
+    contact_gain: Annotated[float, Field(gt=0, le=1)] | None = Field(
+        None, description="While the wrist feels contact (contact_force_n) above the engaged depth, each residual step "
+                          "applies this fraction of the network's x, y and yaw correction, before contact_step_mm judges "
+                          "its size. Pressed on the face, the plug "
+                          "stays where friction holds it between steps, so a fraction of each answer averages the "
+                          "network's step-to-step scatter where following every answer would carry it. null applies the "
+                          "whole correction, as Algorithm 2 is written.")
     turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "

@@ -258,6 +258,7 @@ class Execution:
     unload_every: int | None = 2  # pressed above the engaged depth: every Nth step does not lower; None: never
     tilt_limit: float | None = 0.0  # residual steps command at most this tilt from the start's (rad); None: any
     engaged_from: Literal["face", "posts"] = "posts"  # engaged_depth counts from the face, or below the deepest post top
+    contact_gain: float | None = None  # pressed above the engaged depth: this fraction of x, y and yaw; None: all
 
 
 @dataclass(frozen=True)
