@@ -20,6 +20,7 @@ command: success, mean time and mean peak force of each, and how the failures en
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import shlex
 import subprocess
@@ -52,11 +53,22 @@ def off_task(task: str, folder: Path) -> Path:
     return out
 
 
+def same_network(a: Path, b: Path) -> bool:
+    """The same training folder, or a copy of it (a run folder copied from a study's): the
+    same policy weights, byte for byte."""
+    if a.resolve() == b.resolve():
+        return True
+    weights = [p / "policy.safetensors" for p in (a, b)]
+    if not all(w.is_file() for w in weights):
+        return False
+    return len({hashlib.sha256(w.read_bytes()).hexdigest() for w in weights}) == 1
+
+
 def evaluate(task_file: str, policy: str, checkpoint: Path, trials: int, out: Path) -> Path:
     summary = out / "summary.json"
     if summary.is_file():  # trials of another network in the folder would be reported as this one's
         made_by = json.loads(summary.read_text()).get("checkpoint")
-        if Path(made_by or "").resolve() != Path(checkpoint).resolve():
+        if not same_network(Path(made_by or ""), Path(checkpoint)):
             raise SystemExit(f"{out}: holds the trials of {made_by}, not of {checkpoint}; give another --out")
     else:
         cmd = [sys.executable, "-m", "insertionctl", "eval", "--task", task_file, "--policy", policy,

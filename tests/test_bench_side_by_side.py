@@ -21,3 +21,15 @@ def test_a_folder_holding_another_networks_trials_is_refused_not_reported(tmp_pa
         evaluate("tasks/usb_c.yaml", "delta", tmp_path / "runs" / "usb_c" / "seed0" / "train", 200, out)
     # the same network's trials are reused as they are: no evaluation is started
     assert evaluate("tasks/usb_c.yaml", "delta", made_by, 200, out) == out
+
+
+def test_a_copy_of_the_same_network_counts_as_the_same(tmp_path):
+    from bench.contact_step import same_network
+
+    study, copy, other = (tmp_path / name / "train" for name in ("study", "bench", "other"))
+    for folder, weights in ((study, b"w1"), (copy, b"w1"), (other, b"w2")):
+        folder.mkdir(parents=True)
+        (folder / "policy.safetensors").write_bytes(weights)
+    assert same_network(study, copy) and same_network(study, study)
+    assert not same_network(study, other)
+    assert not same_network(study, tmp_path / "missing" / "train")
