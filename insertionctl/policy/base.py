@@ -28,11 +28,6 @@ A fourth, with `execution.unload_every` N: pressed above the engaged depth, ever
 does not lower. Pressed down, a plug resting just beyond the opening's edge is held by
 friction against the weak pull of a small correction through the wrist's spring; unloaded for
 one step, it slides (docs/decisions/0026-unload-every-other-step.md).
-
-A fifth, with `execution.contact_gain` g: pressed above the engaged depth, the step takes g of
-the x, y and yaw asked for, before the contact step judges its size. Held by friction between
-steps, the plug integrates the answers, so their step-to-step scatter averages out instead of
-turning the plug to and fro across a fit tighter than the scatter.
 """
 
 from __future__ import annotations
@@ -103,8 +98,6 @@ class ResidualPolicy:
         delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
         ex = cell.spec.execution
         pressed = float(np.linalg.norm(obs.wrench.force)) > ex.contact_force
-        if ex.contact_gain is not None and pressed and obs.pose.position[2] >= self.z_engaged:
-            delta[[0, 1, 5]] *= ex.contact_gain  # a fraction of each pressed answer: its scatter averages out
         if ex.contact_step is not None and pressed:
             sideways = float(np.hypot(delta[0], delta[1]))
             if sideways > ex.contact_step:

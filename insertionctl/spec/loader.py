@@ -704,7 +704,7 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
                                  deg(e.turn_rate_deg_s), e.similarity, e.similarity_threshold, deg(e.turn_overshoot_deg),
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm),
                                  None if e.contact_step_mm is None else mm(e.contact_step_mm), e.contact_force_n,
-                                 e.unload_every, _tilt_limit(e, c), e.engaged_from, e.contact_gain),
+                                 e.unload_every, _tilt_limit(e, c), e.engaged_from),
         evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s,
                                    v.grasp, _lighting(v.lighting), _obstacles(v.obstacles),
                                    None if v.grasp_yaw_deg is None else deg(v.grasp_yaw_deg), _board_motion(v.board_motion)),

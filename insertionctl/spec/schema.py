@@ -408,10 +408,12 @@ class ExecutionDoc(_Doc):
                              "outer walls before its bore meets the post, so corrections that stop at the face's "
                              "engaged depth leave the bore to land on the post's top edge.")
     contact_step_mm: PositiveLength | None = Field(
-        0.3, description="While the wrist feels contact (contact_force_n), each residual step moves the plug at most this "
+        0.6, description="While the wrist feels contact (contact_force_n), each residual step moves the plug at most this "
                          "far sideways, and does not lower while the correction it was asked for is larger: a plug "
-                         "dragged or pressed across the face tilts in the fingers. null applies Delta in contact as in free "
-                         "space, as Algorithm 2 is written (mm).")
+                         "dragged or pressed across the face tilts in the fingers. Set it above what the network asks "
+                         "for, wrongly, of a plug pressed on the face, or the plug is never pressed in "
+                         "(docs/decisions/0029-contact-step-0.6-mm.md). null applies Delta in contact as in free space, "
+                         "as Algorithm 2 is written (mm).")
     contact_force_n: Force = Field(2.0, description="The wrist force above which contact_step_mm applies (N).")
     unload_every: int | None = Field(
         2, ge=2, le=100, description="While the wrist feels contact (contact_force_n) above the engaged depth, every Nth "
@@ -426,13 +428,6 @@ class ExecutionDoc(_Doc):
                          "what it yielded, and a network trained without tilt (collection.tilt0_deg 0) never asks it "
                          "back. Left out, it is null where collection.tilt0_deg is above 0 (the network then corrects "
                          "tilt itself). null steps from the tilt the wrist reads, as Algorithm 2 is written (deg).")
-    contact_gain: Annotated[float, Field(gt=0, le=1)] | None = Field(
-        None, description="While the wrist feels contact (contact_force_n) above the engaged depth, each residual step "
-                          "applies this fraction of the network's x, y and yaw correction, before contact_step_mm judges "
-                          "its size. Pressed on the face, the plug "
-                          "stays where friction holds it between steps, so a fraction of each answer averages the "
-                          "network's step-to-step scatter where following every answer would carry it. null applies the "
-                          "whole correction, as Algorithm 2 is written.")
     turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "

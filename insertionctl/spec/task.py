@@ -253,12 +253,11 @@ class Execution:
     similarity_threshold: float = 0.95  # a rotate step is done at this similarity
     turn_overshoot: float = 0.5235987755982988  # rotate steps fail this far past the nominal angle (rad), 30 deg
     engaged_depth: float | None = 0.002  # pins this far into the hole: only lower, no more Delta (m); None: never
-    contact_step: float | None = 0.0003  # in contact: at most this far sideways per step, no lowering past it (m); None: off
+    contact_step: float | None = 0.0006  # in contact: at most this far sideways per step, no lowering past it (m); None: off
     contact_force: float = 2.0  # wrist |F| above which contact_step applies (N)
     unload_every: int | None = 2  # pressed above the engaged depth: every Nth step does not lower; None: never
     tilt_limit: float | None = 0.0  # residual steps command at most this tilt from the start's (rad); None: any
     engaged_from: Literal["face", "posts"] = "posts"  # engaged_depth counts from the face, or below the deepest post top
-    contact_gain: float | None = None  # pressed above the engaged depth: this fraction of x, y and yaw; None: all
 
 
 @dataclass(frozen=True)
