@@ -21,7 +21,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,7 +67,7 @@ def main() -> None:
     for name, _ in variants:
         head += [f"{name}: success", f"{name}: time (s)", f"{name}: peak force (N)", f"{name}: failures"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    totals = np.zeros((len(variants), 2), dtype=int)  # successes, trials
+    totals = [(0, 0)] * len(variants)  # each variant's successes and trials
     for task in tasks:
         for s in args.seeds:
             if (task, s) not in runs:
@@ -76,7 +75,7 @@ def main() -> None:
                 continue
             line, counts = variant_row(task, s, runs[(task, s)], variants, args)
             lines.append(line)
-            totals += counts
+            totals = [(n + dn, t + dt) for (n, t), (dn, dt) in zip(totals, counts)]
     if len(lines) > 3:  # more than one network: the variants' trials pooled
         pooled = ["all", "", ""]
         for n, t in totals:
