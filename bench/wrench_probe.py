@@ -1,6 +1,6 @@
 """Does the network's wrench input move its answers on a plug pressed on the socket? Replays
 trials of a learned evaluation (as bench/trace.py does) and asks the network about every
-pressed step three times: with the wrench measured, with no wrench, and with the force only.
+pressed step three times: with the wrench the sensor read, with no wrench, and with the force only.
 
     PYTHONPATH=. python bench/wrench_probe.py RUN/seedS --trials 12,30 [--task F]
 
