@@ -7,13 +7,15 @@ it depends on: the resolved spec, its own settings from the recipe, and the keys
 stages it reads. A finished stage writes `stage.json` with its key last, atomically; a stage
 whose folder holds a `stage.json` with the same key is reused, any other is (re-)run. A
 stage that began with the same key and was interrupted resumes what it finished, as the
-stage command run alone would. The stage folder also gets the resolved spec and recipe
+stage command run alone would. A baseline's evaluation (spiral, oracle: no network) that
+another training seed's folder has finished with the same key is copied from there. The stage folder also gets the resolved spec and recipe
 beside its output.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -37,8 +39,11 @@ class Stage:
     key: str = ""
     # reuse | run | resume (an interrupted run of the same key) | stale | forced | recalibrate (a
     # finished train stage that differs only in train.calibrate: its weights stay, its offsets are redone)
+    # | copy (a baseline another training seed's folder has finished with this key: copied, not run)
     status: str = ""
     spec: TaskSpec | None = None  # the task a collect stage collects, or an eval stage runs under (default: the run's)
+    source: Path | None = None  # with status copy: the finished folder it copies
+    run_dir: Path | None = None  # the run's folder (runs/TASK/seedS), where other seeds are looked for
 
     @property
     def kind(self) -> str:
@@ -201,9 +206,35 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
                 s.status = "recalibrate"  # the same weights: the trainer only redoes the offsets
         else:
             s.status = "reuse"
+        s.run_dir = run_dir
+        _copy_if_another_seed_has_it(s)
         if s.status != "reuse":
             stale.add(s.name)
     return stages
+
+
+_SEED_FOLDER = re.compile(r"seed\d+")  # RunLayout.for_seed's folder names
+
+
+def _copy_if_another_seed_has_it(stage: Stage) -> None:
+    """Mark a baseline's evaluation `copy` where another training seed's folder of this run
+    (runs/TASK/seedS) has finished it with the same key. A baseline reads no network, so its
+    key, and its trials, are the same at every seed; copying saves the whole evaluation.
+    Checked when planned and again just before the stage runs, as seed 0's may finish between."""
+    run_dir = stage.run_dir
+    if stage.status not in ("run", "stale") or stage.kind != "eval" or stage.needs or run_dir is None \
+            or not _SEED_FOLDER.fullmatch(run_dir.name):
+        return
+    try:
+        rel = stage.folder.relative_to(run_dir)
+    except ValueError:
+        return
+    for other in sorted(run_dir.parent.glob("seed*")):
+        folder = other / rel
+        finished = _read_key(folder / "stage.json") == stage.key and not (folder / STARTED).exists()
+        if other != run_dir and _SEED_FOLDER.fullmatch(other.name) and finished:
+            stage.status, stage.source = "copy", folder
+            return
 
 
 def _calibrate_flipped(train: dict) -> dict:
@@ -368,11 +399,40 @@ STAGE_KINDS = {k.name: k for k in (StageKind("collect", DATASET, _run_collect), 
                                    StageKind("eval", "summary.json", _run_eval))}
 
 
+def _copy_finished(s: Stage) -> bool:
+    """Copy `s.source` into the stage's folder, through a temporary folder beside it so that
+    an interrupted copy leaves no stage.json. False (the stage then runs) if the source changed
+    under the copy."""
+    import shutil
+
+    tmp = s.folder.with_name(f".{s.folder.name}.copy")
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(s.source, tmp, ignore=shutil.ignore_patterns(".insertionctl.lock", STARTED))
+    done = tmp / "stage.json"
+    if _read_key(done) != s.key:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return False
+    record = json.loads(done.read_text())
+    record["copied_from"] = str(s.source)  # its seconds stay those of the run that made the trials
+    write_json(done, record)
+    if s.folder.exists():
+        with folder_lock(s.folder):
+            shutil.rmtree(s.folder)
+    tmp.rename(s.folder)
+    return True
+
+
 def run_stage(s: Stage, ctx: RunContext, console, prefix: str = "") -> dict:
     """One stage (reused, or run and marked done); its row for the report."""
     started = time.time()
     if s.status == "reuse":
         return {"stage": s.name, "status": "reused", "seconds": 0.0}
+    _copy_if_another_seed_has_it(s)
+    if s.status == "copy":
+        if _copy_finished(s):
+            console.print(f"{prefix}{s.name}: copied from {s.source}")
+            return {"stage": s.name, "status": "copied", "seconds": time.time() - started}
+        s.status = "run"
     earlier = _earlier_runs(s)
     _prepare_folder(s, earlier)
     extra = STAGE_KINDS[s.kind].run(s, ctx)

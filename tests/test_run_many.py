@@ -82,3 +82,43 @@ def test_two_tasks_at_a_seed_run_then_reuse(tmp_path):
     for task in ("square_peg", "round_peg"):
         line = next(x for x in again.stdout.splitlines() if x.startswith(str(out / task / "seed3")))
         assert all(f"{stage} reused" in line for stage in ("collect", "train", "eval:oracle")), line
+
+
+def test_a_baseline_finished_at_one_seed_is_copied_to_the_others_not_run_again(tmp_path):
+    from rich.console import Console
+
+    from insertionctl.pipeline import STARTED, RunContext, run_stage
+    from insertionctl.progress import stage_progress
+
+    spec = load_task(resolve_task("usb"))
+    path = tmp_path / "r.yaml"
+    path.write_text(TINY.replace("trials: 1", "trials: 2"))
+    recipe = load_recipe(path)
+    quiet = Console(file=open(tmp_path / "log.txt", "w"))
+    root = tmp_path / "runs" / "usb"
+    s0, s1 = ({s.name: s for s in plan(spec, recipe, root / f"seed{i}")} for i in (0, 1))
+    # both planned before either ran, as `run --seeds 0,1` plans them
+    assert s0["eval:oracle"].key == s1["eval:oracle"].key and s1["eval:oracle"].status == "run"
+
+    def ctx(stages):
+        return RunContext(spec, recipe, stages, lambda label, total: stage_progress(label, total, quiet), console=quiet)
+
+    assert run_stage(s0["eval:oracle"], ctx(s0), quiet)["status"] == "ran"
+    row = run_stage(s1["eval:oracle"], ctx(s1), quiet)  # seed 0's finished after seed 1 was planned
+    assert row["status"] == "copied"
+    made, copied = (root / f"seed{i}" / "eval" / "oracle" for i in (0, 1))
+    assert (copied / "trials.jsonl").read_bytes() == (made / "trials.jsonl").read_bytes()
+    record = json.loads((copied / "stage.json").read_text())
+    assert record["copied_from"] == str(made) and record["key"] == s0["eval:oracle"].key
+    assert not list(copied.parent.glob(".*copy"))  # no temporary folder left behind
+    again = {s.name: s for s in plan(spec, recipe, root / "seed1")}
+    assert again["eval:oracle"].status == "reuse"
+    assert again["collect"].status == "run" and again["train"].status == "run"  # a network is never copied
+    # forced, it runs; and a folder another run is still writing is not copied
+    assert {s.name: s for s in plan(spec, recipe, root / "seed2", {"eval"})}["eval:oracle"].status == "forced"
+    for folder in (made, copied):
+        (folder / STARTED).write_text("{}")
+    assert {s.name: s for s in plan(spec, recipe, root / "seed2")}["eval:oracle"].status == "run"
+    # a run outside a seed folder has no other seeds to copy from
+    (made / STARTED).unlink()
+    assert {s.name: s for s in plan(spec, recipe, root)}["eval:oracle"].status == "run"
