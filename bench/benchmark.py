@@ -56,16 +56,17 @@ def call(args: list[str]) -> float:
     return time.time() - started
 
 
-def stage_times(out: Path, since: float) -> list[tuple[str, str, float, bool]]:
-    """(run folder, stage, seconds, ran in this call) of every finished stage below `out`."""
-    from insertionctl.evaluate.records import seconds as seconds_of, stage_record
+def stage_times(out: Path, since: float) -> list[tuple[str, str, float | None, bool]]:
+    """(run folder, stage, seconds, ran in this call) of every finished stage below `out`; a
+    stage `run` copied from another seed's folder counts None seconds."""
+    from insertionctl.evaluate.records import copied, seconds as seconds_of, stage_record
 
     rows = []
     for f in sorted(out.rglob("stage.json")):
         d = stage_record(f.parent)
         if d is None or "stage" not in d:
             continue
-        stage, seconds = str(d["stage"]), seconds_of(d) or 0.0
+        stage, seconds = str(d["stage"]), None if copied(d) else seconds_of(d) or 0.0
         folder = f.parent.parent.parent if stage.startswith("eval:") else f.parent.parent
         if stage.startswith("collect:"):  # a multi-task recipe: collect/TASK/stage.json
             folder = folder.parent
@@ -78,6 +79,9 @@ def print_times(rows, run_s: float, report_s: float) -> None:
     by_run = defaultdict(list)
     totals = defaultdict(float)
     for folder, stage, seconds, ran in rows:
+        if seconds is None:
+            by_run[folder].append(f"{stage} copied")
+            continue
         by_run[folder].append(f"{stage} {seconds:.0f} s" + ("" if ran else " (reused)"))
         totals[stage.split(":")[0] if stage.startswith("collect") else stage] += seconds
     print("\nstage wall times, from stage.json:")

@@ -346,3 +346,18 @@ def test_kept_benchmark_rows_are_still_the_benchmark_recipes_stages(row, tmp_pat
     keys = {s.name: s.key for s in plan(target.spec, target.recipe, target.folder)}
     for stage in ("collect", "train"):
         assert keys[stage] == json.loads((KEPT / row / stage / "stage.json").read_text())["key"], stage
+
+
+def test_a_baseline_copied_from_another_seed_costs_nothing_in_the_stage_times(tmp_path):
+    import json
+
+    root = make_benchmark(tmp_path / "bench", {k: v for k, v in EVALS.items() if k[0] == "usb"})
+    stamp(root, "a" * 40, 60.0)
+    for policy in ("spiral", "oracle"):  # as `run` leaves a baseline it copied from seed 0
+        f = root / "usb" / "seed1" / "eval" / policy / "stage.json"
+        f.write_text(json.dumps({**json.loads(f.read_text()), "copied_from": f"bench/usb/seed0/eval/{policy}"}))
+    prov = benchmark.markdown(benchmark.build(find_summaries([root])), "r").split("## Where each row was measured")[1]
+    assert row_of(prov, "usb")[-2:] == ["60", "60"]
+    usb1 = next(line for line in prov.splitlines() if line.startswith("| usb | 1 |"))
+    assert [c.strip() for c in usb1.strip("|").split("|")][-2:] == ["copied", "copied"]
+    assert f"sum to {60 * 8 / 3600:.1f} h" in prov  # collect, train, delta at both seeds; each baseline once

@@ -368,12 +368,14 @@ def provenance_table(b: Benchmark) -> str:
         stages = [records.stage_record(layout.collect), records.stage_record(layout.train),
                   records.stage_record(layout.eval(learned.policy)) if learned else None,
                   records.stage_record(layout.eval("spiral")), records.stage_record(layout.eval("oracle"))]
-        times = [records.seconds(st) for st in stages]
+        # a stage copied from another seed's folder cost nothing here; its seconds are the source's
+        times = [None if records.copied(st) else records.seconds(st) for st in stages]
         total += sum(t for t in times if t is not None)
         code = records.commit_label(stages[2] or stages[1])
         recipe = recipe_of(learned.file.parent) if learned else None
         lines.append("| " + " | ".join([task, "-" if seed is None else str(seed), code, recipe or "-",
-                                        *(num(t, ".0f") for t in times)]) + " |")
+                                        *("copied" if records.copied(st) else num(t, ".0f")
+                                          for st, t in zip(stages, times))]) + " |")
     return "\n".join(lines) + f"\n\nStage wall times above sum to {total / 3600:.1f} h on the machine that ran them.\n"
 
 

@@ -88,3 +88,8 @@ def commit_label(stage: dict | None) -> str:
 def seconds(stage: dict | None) -> float | None:
     s = (stage or {}).get("seconds")
     return float(s) if isinstance(s, (int, float)) else None
+
+
+def copied(stage: dict | None) -> bool:
+    """Whether `run` copied this stage from another seed's folder (its seconds are the source's)."""
+    return bool((stage or {}).get("copied_from"))
