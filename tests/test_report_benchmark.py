@@ -148,6 +148,8 @@ def test_run_command_from_the_folders(tmp_path):
         f"insertionctl run tasks/ac_2pin.yaml tasks/usb.yaml --seeds 0,1 --recipe benchmark --out {tmp_path / 'bench'}", True)
     b.shipped_tasks = ["ac_2pin", "usb"]
     assert benchmark.run_command(b)[0].startswith("insertionctl run tasks/*.yaml --seeds 0,1")
+    b.shipped_tasks, b.tasks = [], ["usb", "xt60"]  # a held-out connector is not under tasks/
+    assert benchmark.run_command(b)[0].startswith("insertionctl run tasks/usb.yaml xt60.yaml --seeds")
 
 
 def test_report_cli_writes_benchmark_md_and_png(tmp_path, monkeypatch):

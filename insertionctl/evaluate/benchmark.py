@@ -383,8 +383,12 @@ def run_command(b: Benchmark) -> tuple[str, bool]:
     """The `run` that made the folders, and whether its recipe came from them (else the
     benchmark recipe is assumed). `run` does not store its command line; the tasks, seeds
     and root are where it put them (a records folder names the root its runs were made in)."""
+    from insertionctl.spec import list_tasks
+
+    shipped = {p.stem for p in list_tasks()}
+    # a task that is not shipped (a held-out connector) came from a file whose folder no record keeps
     tasks = "tasks/*.yaml" if b.shipped_tasks and set(b.tasks) == set(b.shipped_tasks) else \
-        " ".join(f"tasks/{t}.yaml" for t in b.tasks)
+        " ".join(f"tasks/{t}.yaml" if t in shipped else f"{t}.yaml" for t in b.tasks)
     seeds = [s for s in b.seeds if s is not None]
     seed_opt = f" --seeds {','.join(map(str, seeds))}" if seeds else ""
     root = b.made_in or b.root
