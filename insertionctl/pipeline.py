@@ -8,8 +8,8 @@ stages it reads. A finished stage writes `stage.json` with its key last, atomica
 whose folder holds a `stage.json` with the same key is reused, any other is (re-)run. A
 stage that began with the same key and was interrupted resumes what it finished, as the
 stage command run alone would. A baseline's evaluation (spiral, oracle: no network) that
-another training seed's folder has finished with the same key is copied from there. The stage folder also gets the resolved spec and recipe
-beside its output.
+another training seed's folder has finished with the same key is copied from there. The
+stage folder also gets the resolved spec and recipe beside its output.
 """
 
 from __future__ import annotations
@@ -407,9 +407,13 @@ def _copy_finished(s: Stage) -> bool:
 
     tmp = s.folder.with_name(f".{s.folder.name}.copy")
     shutil.rmtree(tmp, ignore_errors=True)
-    shutil.copytree(s.source, tmp, ignore=shutil.ignore_patterns(".insertionctl.lock", STARTED))
+    try:
+        shutil.copytree(s.source, tmp, ignore=shutil.ignore_patterns(".insertionctl.lock", STARTED))
+    except (OSError, shutil.Error):  # emptied by a run that began there meanwhile
+        shutil.rmtree(tmp, ignore_errors=True)
+        return False
     done = tmp / "stage.json"
-    if _read_key(done) != s.key:
+    if _read_key(done) != s.key or (s.source / STARTED).exists():
         shutil.rmtree(tmp, ignore_errors=True)
         return False
     record = json.loads(done.read_text())

@@ -122,3 +122,9 @@ def test_a_baseline_finished_at_one_seed_is_copied_to_the_others_not_run_again(t
     # a run outside a seed folder has no other seeds to copy from
     (made / STARTED).unlink()
     assert {s.name: s for s in plan(spec, recipe, root)}["eval:oracle"].status == "run"
+    # planned as a copy, but a run began in the source before the copy: it runs instead
+    s3 = {s.name: s for s in plan(spec, recipe, root / "seed3")}
+    assert s3["eval:oracle"].status == "copy"
+    (made / STARTED).write_text("{}")
+    assert run_stage(s3["eval:oracle"], ctx(s3), quiet)["status"] == "ran"
+    assert "copied_from" not in json.loads((root / "seed3" / "eval" / "oracle" / "stage.json").read_text())
