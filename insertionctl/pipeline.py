@@ -409,7 +409,7 @@ def _copy_finished(s: Stage) -> bool:
     shutil.rmtree(tmp, ignore_errors=True)
     try:
         shutil.copytree(s.source, tmp, ignore=shutil.ignore_patterns(".insertionctl.lock", STARTED))
-    except (OSError, shutil.Error):  # emptied by a run that began there meanwhile
+    except OSError:  # emptied by a run that began there meanwhile (shutil.Error is an OSError)
         shutil.rmtree(tmp, ignore_errors=True)
         return False
     done = tmp / "stage.json"

@@ -373,9 +373,8 @@ def provenance_table(b: Benchmark) -> str:
         total += sum(t for t in times if t is not None)
         code = records.commit_label(stages[2] or stages[1])
         recipe = recipe_of(learned.file.parent) if learned else None
-        lines.append("| " + " | ".join([task, "-" if seed is None else str(seed), code, recipe or "-",
-                                        *("copied" if records.copied(st) else num(t, ".0f")
-                                          for st, t in zip(stages, times))]) + " |")
+        cells = ["copied" if records.copied(st) else num(t, ".0f") for st, t in zip(stages, times)]
+        lines.append("| " + " | ".join([task, "-" if seed is None else str(seed), code, recipe or "-", *cells]) + " |")
     return "\n".join(lines) + f"\n\nStage wall times above sum to {total / 3600:.1f} h on the machine that ran them.\n"
 
 
