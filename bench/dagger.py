@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 from bench.contact_step import cells, task_file  # noqa: E402
 from insertionctl.backend import SimConfig, open_cell  # noqa: E402
 from insertionctl.collect.dataset import open_dataset, write_dataset  # noqa: E402
-from insertionctl.collect.episode import IterationRecord, _columns  # noqa: E402
+from insertionctl.collect.episode import IterationRecord, record_columns  # noqa: E402
 from insertionctl.correction import correction  # noqa: E402
 from insertionctl.evaluate.runner import build_policy  # noqa: E402
 from insertionctl.evaluate.trials import run_trial, trial_grip  # noqa: E402
@@ -70,7 +70,7 @@ def roll_out(spec, model: LearnedModel, rollouts: int, seed: int) -> tuple[list[
             result = run_trial(cell, policy, trial, seed, grip)
             inserted += bool(result.success)
             if rec.rows:
-                records.append(IterationRecord(0, trial, _columns(rec.rows, trial)))
+                records.append(IterationRecord(0, trial, record_columns(rec.rows, trial)))
             errors += rec.errors
             print(f"\rrollout {trial + 1}/{rollouts}: {inserted} inserted, {sum(r.size for r in records)} states",
                   end="", flush=True)

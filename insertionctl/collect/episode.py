@@ -76,10 +76,11 @@ def run_iteration(cell: Cell, plan: IterationPlan, limit: int | None = None) -> 
             cell.set_lighting(None)
         if plan.obstacles:
             cell.set_obstacles(())
-    return IterationRecord(plan.family, plan.index, _columns(rows, plan.index))
+    return IterationRecord(plan.family, plan.index, record_columns(rows, plan.index))
 
 
-def _columns(rows: list[tuple], index: int) -> dict[str, np.ndarray]:
+def record_columns(rows: list[tuple], index: int) -> dict[str, np.ndarray]:
+    """The dataset columns of one iteration's rows of (observation, label, kind, time, grip drift)."""
     obs = [r[0] for r in rows]
     return {
         "left": np.stack([o.left for o in obs]).astype(np.uint8),
