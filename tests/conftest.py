@@ -14,6 +14,21 @@ if os.environ.get("PYTEST_XDIST_WORKER_COUNT"):
     _share = max(1, (os.cpu_count() or 1) // int(os.environ["PYTEST_XDIST_WORKER_COUNT"]))
     os.environ.setdefault("OMP_NUM_THREADS", str(_share))
 
+# How .ci/run's `--dist loadgroup` shares the tests between workers. Each module goes to one
+# worker whole, so its module fixtures are built once. A module may name a group in
+# `XDIST_GROUP` to share a worker with another: each worker builds its own session fixtures,
+# so the modules that train the same network go together. A module with `XDIST_SPREAD_BY`
+# (a fixture's name) instead sends each value of that fixture to a worker of its own.
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        module = item.module
+        group = getattr(module, "XDIST_GROUP", module.__name__)
+        spread = getattr(module, "XDIST_SPREAD_BY", None)
+        if spread and spread in getattr(getattr(item, "callspec", None), "params", {}):
+            group = f"{group}[{item.callspec.params[spread]}]"
+        item.add_marker(pytest.mark.xdist_group(group))
+
+
 # A valid single-hole task; tests replace one snippet to break exactly one rule.
 BASE = """\
 name: t

@@ -13,6 +13,7 @@ from insertionctl.spec import load_task, resolve_task
 TRIALS = 10
 SEED = 3
 
+XDIST_GROUP = "trained_square_peg"  # shares the session network with test_train (conftest)
 pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("restore_torch_threads")]
 
 

@@ -14,6 +14,7 @@ from insertionctl.sim.cell import SimCell
 from insertionctl.spec import list_tasks, load_task
 
 TASKS = [p.stem for p in list_tasks()]
+XDIST_SPREAD_BY = "cell"  # one task per worker at a time (conftest): this module is the suite's largest
 
 
 @pytest.fixture(scope="module", params=TASKS)

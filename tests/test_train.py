@@ -30,6 +30,7 @@ def dataset(square_peg_dataset) -> Path:
 
 
 # the trainer sets torch's global thread count from its recipe
+XDIST_GROUP = "trained_square_peg"  # shares the session network with test_policy_learned (conftest)
 pytestmark = pytest.mark.usefixtures("restore_torch_threads")
 
 
