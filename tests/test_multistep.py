@@ -57,7 +57,8 @@ def test_sequence_completes_with_oracle_insertion_and_similarity_switching(lock,
     rows = [json.loads(line) for line in (tmp_path / "run" / "trials.jsonl").read_text().splitlines()]
     for r in rows:
         turns = r["step_results"][1:]
-        assert [t["outcome"] for t in turns] == ["similar", "similar"]
+        # each turn ended on the similarity, at its threshold or past its peak, not by overshooting
+        assert all(t["outcome"] in ("similar", "peak") for t in turns), turns
         assert abs(turns[0]["lock_deg"] - 90.0) < 5.0 and abs(turns[1]["lock_deg"]) < 5.0
     assert sorted(p.name for p in (tmp_path / "run" / "goals").iterdir()) == [f"goal_step{i}.png" for i in range(3)]
     assert "| 2 | rotate | 2/2 |" in (tmp_path / "run" / "table.md").read_text()

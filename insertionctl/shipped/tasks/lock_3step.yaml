@@ -52,4 +52,6 @@ execution:
   policy: relation
   turn_rate_deg_s: 30
   similarity: ncc
-  similarity_threshold: 0.95
+  # at 0.95 the turn back ended a few degrees short of 0, at the edge of its tolerance
+  # (docs/decisions/0030-lock-turn-threshold-0.97.md)
+  similarity_threshold: 0.97
