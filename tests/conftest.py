@@ -23,9 +23,9 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         module = item.module
         group = getattr(module, "XDIST_GROUP", module.__name__)
-        spread = getattr(module, "XDIST_SPREAD_BY", None)
-        if spread and spread in getattr(getattr(item, "callspec", None), "params", {}):
-            group = f"{group}[{item.callspec.params[spread]}]"
+        spread, callspec = getattr(module, "XDIST_SPREAD_BY", None), getattr(item, "callspec", None)
+        if spread and callspec and spread in callspec.params:
+            group = f"{group}[{callspec.params[spread]}]"
         item.add_marker(pytest.mark.xdist_group(group))
 
 
