@@ -22,6 +22,11 @@ arms:
   # each evaluated under its own task file's condition, and without it: what the varied data cost
   - {label: lighting_data, task: "bench/tasks/lighting_data/{task}.yaml", conditions: [nominal]}
   - {label: obstacles_data, task: "bench/tasks/obstacles_data/{task}.yaml", conditions: [nominal]}
+  # the obstacle data again: with today's default collection (decisions/0027), and with twice the iterations
+  - {label: obstacles_data_default_collect, task: "bench/tasks/obstacles_data/{task}.yaml", conditions: [nominal],
+     edits: {collect: {supersample: 2, regrasp: true}}}
+  - {label: obstacles_data_double, task: "bench/tasks/obstacles_data/{task}.yaml", conditions: [nominal],
+     edits: {collect: {iterations: 300}}}
   - {label: grasp_data, task: "bench/tasks/grasp_yaw_data/{task}.yaml", conditions: [nominal]}
   # the same grasps with the targets where a turned-grasp trial starts, not about each grasp's own L_final
   - {label: grasp_data_nominal, task: "bench/tasks/grasp_yaw_nominal_data/{task}.yaml", conditions: [nominal]}
