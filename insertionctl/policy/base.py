@@ -28,6 +28,10 @@ A fourth, with `execution.unload_every` N: pressed above the engaged depth, ever
 does not lower. Pressed down, a plug resting just beyond the opening's edge is held by
 friction against the weak pull of a small correction through the wrist's spring; unloaded for
 one step, it slides (docs/decisions/0026-unload-every-other-step.md).
+
+A fifth, with `execution.face_search_mm`: a press on the face that stops lowering hands the
+lateral step to a small spiral search around that point (policy.face_search,
+docs/decisions/0031-face-search.md).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from typing import Callable, Protocol
 import numpy as np
 
 from insertionctl.correction import apply_correction
+from insertionctl.policy.face_search import FaceSearch
 from insertionctl.policy.region import Region
 from insertionctl.pose import Pose, rotation_from_rotvec, rotvec_from_rotation
 from insertionctl.robot.interface import Observation
@@ -84,6 +89,7 @@ class ResidualPolicy:
         held = ex.tilt_limit is not None and not self.corrects_tilt
         self.tilt_reference = target.rotation if held else None
         self.pressed_steps = 0
+        self.search = None if ex.face_search is None else FaceSearch(ex.face_search, cell.spec.plug.clearance)
 
     def next_point(self, cell, obs: Observation) -> Pose:
         if obs.pose.position[2] < self.z_engaged:
@@ -98,6 +104,12 @@ class ResidualPolicy:
         delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
         ex = cell.spec.execution
         pressed = float(np.linalg.norm(obs.wrench.force)) > ex.contact_force
+        searching = None
+        if self.search is not None and obs.pose.position[2] >= self.z_engaged:
+            searching = self.search.step(obs.pose, pressed)
+        if searching is not None:
+            delta[:2] = searching.xy - obs.pose.position[:2]
+            delta[3:] = 0.0
         if ex.contact_step is not None and pressed:
             sideways = float(np.hypot(delta[0], delta[1]))
             if sideways > ex.contact_step:
@@ -108,6 +120,8 @@ class ResidualPolicy:
             if self.pressed_steps % ex.unload_every == 0:
                 delta[2] = 0.0  # no press this step: friction lets go, and the correction can slide the plug
         point = apply_correction(obs.pose, delta)
+        if searching is not None:
+            point = Pose(point.position, searching.rotation)
         if self.tilt_reference is not None:
             point = Pose(point.position, tilt_limited(point.rotation, self.tilt_reference, ex.tilt_limit))
         if self.region is not None:

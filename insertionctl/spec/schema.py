@@ -428,6 +428,11 @@ class ExecutionDoc(_Doc):
                          "what it yielded, and a network trained without tilt (collection.tilt0_deg 0) never asks it "
                          "back. Left out, it is null where collection.tilt0_deg is above 0 (the network then corrects "
                          "tilt itself). null steps from the tilt the wrist reads, as Algorithm 2 is written (deg).")
+    face_search_mm: PositiveLength | None = Field(
+        None, description="Pressed on the face above the engaged depth, a plug that stops lowering is walked along a "
+                          "spiral around where it stalled, out to this radius, its turns at most twice the clearance "
+                          "apart; where it drops it is held there, and where the spiral ends the network steps again "
+                          "(docs/decisions/0031-face-search.md). null: the network alone (mm).")
     turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "
