@@ -103,7 +103,7 @@ def _policy_steps(face_search, steps: int):
     return turned, [policy.next_point(cell, obs) for _ in range(steps)]
 
 
-def test_the_policy_hands_its_lateral_step_to_the_search_and_holds_the_rotation():
+def test_the_policy_hands_its_lateral_step_to_the_search_and_keeps_the_networks_turn():
     start, off = _policy_steps(None, STALL_STEPS + 4)
     assert all(p.position[:2] - start.position[:2] == pytest.approx([1e-5, 0.0], abs=1e-9) for p in off)
     _, on = _policy_steps(0.0006, STALL_STEPS + 4)
@@ -111,7 +111,9 @@ def test_the_policy_hands_its_lateral_step_to_the_search_and_holds_the_rotation(
     searching = on[STALL_STEPS:]
     assert len({tuple(np.round(p.position[:2], 9)) for p in searching}) == len(searching)  # it moves every step
     assert all(np.linalg.norm(p.position[:2] - start.position[:2]) <= 0.0006 + 1e-9 for p in searching)
-    assert all(p.rotation == pytest.approx(start.rotation) for p in searching)  # the network's yaw step is not taken
+    # the yaw the network asks for is still applied: the search is sideways only
+    assert all(p.rotation == pytest.approx(q.rotation, abs=1e-12) for p, q in zip(searching, off[STALL_STEPS:]))
+    assert not np.allclose(searching[0].rotation, start.rotation)
 
 
 def test_off_by_default_and_off_keeps_every_stage_key():

@@ -107,9 +107,8 @@ class ResidualPolicy:
         searching = None
         if self.search is not None and obs.pose.position[2] >= self.z_engaged:
             searching = self.search.step(obs.pose, pressed)
-        if searching is not None:
+        if searching is not None:  # sideways only: the network's yaw is not what it cannot resolve
             delta[:2] = searching.xy - obs.pose.position[:2]
-            delta[3:] = 0.0
         if ex.contact_step is not None and pressed:
             sideways = float(np.hypot(delta[0], delta[1]))
             if sideways > ex.contact_step:
@@ -120,8 +119,6 @@ class ResidualPolicy:
             if self.pressed_steps % ex.unload_every == 0:
                 delta[2] = 0.0  # no press this step: friction lets go, and the correction can slide the plug
         point = apply_correction(obs.pose, delta)
-        if searching is not None:
-            point = Pose(point.position, searching.rotation)
         if self.tilt_reference is not None:
             point = Pose(point.position, tilt_limited(point.rotation, self.tilt_reference, ex.tilt_limit))
         if self.region is not None:

@@ -4,7 +4,7 @@
 A network whose error sits just above the fit's clearance converges to a fixed point on the
 face: pressed, its plug goes no lower, and the correction it asks for is about zero, since it
 cannot tell that offset from none. The search takes that fixed point as its centre and walks an
-Archimedean spiral out to `radius`, pressed as before, its turns at most twice the clearance
+Archimedean spiral out to `radius`, pressed as before (the network still turns the plug), its turns at most twice the clearance
 apart, so every point within `radius` passes within a clearance of the plug's axis. Where the
 plug drops, it is held there (the network, whose fixed point is beside the hole, would pull it
 back out); where the spiral ends without a drop, the network takes over again.
@@ -19,8 +19,9 @@ import numpy as np
 
 from insertionctl.pose import Pose
 
-# a press this many steps long that lowers the plug by less than DROP is a stall
-STALL_STEPS = 6
+# a press this many steps long that lowers the plug by less than DROP is a stall: long enough
+# that a network which is still sliding the plug in finishes on its own
+STALL_STEPS = 12
 # steps in a row without contact that end a press: unload_every lets a pressed plug's force
 # fall below contact_force for one step at a time
 RELEASED_STEPS = 2
@@ -32,10 +33,9 @@ PITCH_BOUNDS = (0.0001, 0.001)  # m: a clearance below 0.05 mm, or above 0.5 mm,
 
 @dataclass(frozen=True)
 class SearchPoint:
-    """Where a searching step puts the plug: the lateral position and the rotation it holds."""
+    """Where a searching step puts the plug sideways; its rotation is the network's to set."""
 
     xy: np.ndarray
-    rotation: np.ndarray
 
 
 class FaceSearch:
@@ -75,7 +75,7 @@ class FaceSearch:
         return self._next_on_spiral()
 
     def _hold(self) -> SearchPoint | None:
-        return None if self.held is None else SearchPoint(self.held.position[:2].copy(), self.held.rotation)
+        return None if self.held is None else SearchPoint(self.held.position[:2].copy())
 
     def _next_on_spiral(self) -> SearchPoint | None:
         # r = pitch * angle / 2 pi, then one whole turn at the radius, so the rim is swept as
@@ -87,4 +87,4 @@ class FaceSearch:
         self.angle += self.pitch / max(r, self.pitch)
         r = min(self.radius, self.pitch * self.angle / (2.0 * math.pi))
         offset = r * np.array([math.cos(self.angle), math.sin(self.angle)])
-        return SearchPoint(self.centre.position[:2] + offset, self.centre.rotation)
+        return SearchPoint(self.centre.position[:2] + offset)
