@@ -107,7 +107,7 @@ class ResidualPolicy:
         searching = None
         if self.search is not None and obs.pose.position[2] >= self.z_engaged:
             searching = self.search.step(obs.pose, pressed)
-        if searching is not None:  # sideways only: the network's yaw is not what it cannot resolve
+        if searching is not None:  # sideways only: the network still sets the turn
             delta[:2] = searching.xy - obs.pose.position[:2]
         if ex.contact_step is not None and pressed:
             sideways = float(np.hypot(delta[0], delta[1]))
