@@ -34,7 +34,7 @@ def table(runs: list[tuple[str, list[dict]]]) -> str:
     n = min(len(rows) for _, rows in runs)
     first = runs[0][1][:n]
     lines = [f"First {n} trials of each (eval seed and trial numbers shared).", "",
-             "| evaluation | success | mean time (s) | mean peak force (N) | gained / lost against the first | time changed |",
+             "| evaluation | success | mean time, every trial (s) | mean peak force (N) | gained / lost against the first | time changed |",
              "|---|---|---|---|---|---|"]
     for i, (label, rows) in enumerate(runs):
         rows = rows[:n]

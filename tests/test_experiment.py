@@ -100,8 +100,9 @@ def test_the_cli_refuses_a_task_arm_or_value_the_experiment_does_not_have(tmp_pa
     assert "--task: 'hdmi' is not a task of experiment sample_efficiency (ac_2pin, usb)" in result.output
     result = runner.invoke(app, ["experiment", "robustness", "--arm", "plain,dark", "--dry-run"])
     assert result.exit_code == 2
-    assert "--arm: 'dark' is not an arm of experiment robustness (plain, lighting_data, obstacles_data, grasp_data, grasp_data_nominal, grasp_data_wide)" \
-        in result.output
+    assert ("--arm: 'dark' is not an arm of experiment robustness (plain, lighting_data, obstacles_data, "
+            "obstacles_data_default_collect, obstacles_data_double, grasp_data, grasp_data_nominal, "
+            "grasp_data_wide)") in result.output
     chosen = runner.invoke(app, ["experiment", "robustness", "--arm", "grasp_data", "--dry-run"])
     assert chosen.exit_code == 0 and chosen.output.count("plan: ") == 1 and "robustness:grasp_data" in chosen.output
     result = runner.invoke(app, ["experiment", "sample_efficiency", "--values", "20,35", "--dry-run"])
@@ -301,6 +302,9 @@ def test_experiments_measured_before_the_default_collection_changed_keep_their_s
 
     exp = load_experiment(path)
     for arm in exp.arms:
+        if arm.recipe.collect.supersample > 1:  # an arm added later that asks for today's collection by name
+            assert arm.recipe.collect.regrasp is True, arm.label
+            continue
         then = dataclasses.replace(arm.recipe, collect=dataclasses.replace(arm.recipe.collect, supersample=1,
                                                                            regrasp=None))
         spec = load_task(resolve_task(arm.task) if not arm.task.endswith(".yaml") else arm.task)
