@@ -3,6 +3,8 @@ covers its disc, a drop is held, the spiral's end hands back to the network; and
 simulator it finds a keyway that a loop aiming 0.3 mm along it never enters."""
 
 import dataclasses
+import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -14,6 +16,8 @@ from insertionctl.pose import Pose
 from insertionctl.robot.interface import Observation, Wrench
 from insertionctl.spec import load_task, resolve_task
 from insertionctl.spec.fingerprint import spec_dict, spec_hash
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bench/, for the aimed-beside corrector
 
 FACE_Z = 0.32
 CENTRE = np.r_[0.45, 0.01]
@@ -127,10 +131,9 @@ def test_off_by_default_and_off_keeps_every_stage_key():
 
 @pytest.mark.slow
 def test_in_the_simulator_the_search_finds_the_keyway_a_biased_loop_misses():
+    from bench.aimed_beside import aimed_beside
     from insertionctl.backend import SimConfig, open_cell
-    from insertionctl.correction import correction
     from insertionctl.evaluate.trials import run_trials
-    from insertionctl.policy.oracle import oracle_target
 
     base = load_task(resolve_task("key"))
     results = {}
@@ -138,12 +141,9 @@ def test_in_the_simulator_the_search_finds_the_keyway_a_biased_loop_misses():
         spec = dataclasses.replace(base, execution=dataclasses.replace(base.execution, face_search=face_search))
         ex = spec.execution
         with open_cell(spec, SimConfig(), cameras=False) as cell:
-            def aimed_beside(obs, cell=cell):  # the true correction, 0.3 mm off along the keyway
-                t = oracle_target(cell)
-                return correction(Pose(t.position + np.r_[0.0, 0.0003, 0.0], t.rotation), obs.pose)
-
-            policy = ResidualPolicy("aimed_beside", aimed_beside, ex.transition_radius / ex.lowering_rate,
-                                    needs_images=False, corrects_tilt=True)
+            # the true correction, 0.3 mm off along the keyway
+            policy = ResidualPolicy("aimed_beside", aimed_beside(cell, np.r_[0.0, 0.0003, 0.0], 0.0),
+                                    ex.transition_radius / ex.lowering_rate, needs_images=False, corrects_tilt=True)
             results[face_search] = run_trials(cell, policy, 2, 0, None)
     assert [r["success"] for r in results[None]] == [False, False]
     assert all(r["lateral_error_mm"] > 0.25 for r in results[None])  # it stayed where it aimed
