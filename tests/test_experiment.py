@@ -101,7 +101,7 @@ def test_the_cli_refuses_a_task_arm_or_value_the_experiment_does_not_have(tmp_pa
     result = runner.invoke(app, ["experiment", "robustness", "--arm", "plain,dark", "--dry-run"])
     assert result.exit_code == 2
     assert ("--arm: 'dark' is not an arm of experiment robustness (plain, lighting_data, obstacles_data, "
-            "obstacles_data_default_collect, obstacles_data_double, grasp_data, grasp_data_nominal, "
+            "obstacles_data_default_collect, obstacles_data_double, obstacles_data_erase, grasp_data, grasp_data_nominal, "
             "grasp_data_wide)") in result.output
     chosen = runner.invoke(app, ["experiment", "robustness", "--arm", "grasp_data", "--dry-run"])
     assert chosen.exit_code == 0 and chosen.output.count("plan: ") == 1 and "robustness:grasp_data" in chosen.output

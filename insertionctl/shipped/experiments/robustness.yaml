@@ -27,6 +27,9 @@ arms:
      edits: {collect: {supersample: 2, regrasp: true}}}
   - {label: obstacles_data_double, task: "bench/tasks/obstacles_data/{task}.yaml", conditions: [nominal],
      edits: {collect: {iterations: 300}}}
+  # today's collection again, with erase augmentation: a grey box on the images, like a distractor in view
+  - {label: obstacles_data_erase, task: "bench/tasks/obstacles_data/{task}.yaml", conditions: [nominal],
+     edits: {collect: {supersample: 2, regrasp: true}, train: {augment: {erase: 0.5}}}}
   - {label: grasp_data, task: "bench/tasks/grasp_yaw_data/{task}.yaml", conditions: [nominal]}
   # the same grasps with the targets where a turned-grasp trial starts, not about each grasp's own L_final
   - {label: grasp_data_nominal, task: "bench/tasks/grasp_yaw_nominal_data/{task}.yaml", conditions: [nominal]}
