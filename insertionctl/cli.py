@@ -664,6 +664,10 @@ def _parse_seeds(text: str | None) -> list[int] | None:
     return seeds
 
 
+ONLY_HELP = ("Run only this stage (collect, train, eval or eval:POLICY) and the stages it reads: "
+             "eval:spiral alone, say.")
+
+
 @app.command()
 def run(
     paths: list[str] = typer.Argument(None, metavar="[TASK_FILE]...", help="Task files (or use --task)."),
@@ -674,6 +678,7 @@ def run(
                                                      "--seeds, the folder holding TASK or TASK/seedS (default runs)."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Print the plan only."),
     force: list[str] = typer.Option(None, "--force", help="Re-run this stage (collect, train, eval) and what follows."),
+    only: list[str] = typer.Option(None, "--only", help=ONLY_HELP),
     cell: str = typer.Option(None, "--cell", help=CELL_HELP),
     workers: int = typer.Option(None, "--workers", min=1, help="Workers per collect and eval stage (default: the "
                                                                "recipe's collect.workers and eval.workers here, one per "
@@ -697,10 +702,11 @@ def run(
     r = _load_recipe_or_exit(recipe)
     cell_file = None if cell is None else load_cell_or_exit(cell)
     seed_list = _parse_seeds(seeds)
-    bad = [f for f in (force or []) if f.split(":")[0] not in STAGE_KINDS]
-    if bad:
-        err.print(f"--force: unknown stage {bad[0]!r} (collect, train, eval or eval:POLICY)", style="red")
-        raise typer.Exit(EXIT_SPEC)
+    for option, given_stages in (("--force", force), ("--only", only)):
+        bad = [f for f in (given_stages or []) if f.split(":")[0] not in STAGE_KINDS]
+        if bad:
+            err.print(f"{option}: unknown stage {bad[0]!r} (collect, train, eval or eval:POLICY)", style="red")
+            raise typer.Exit(EXIT_SPEC)
     if out_dir is not None:
         _check(check_out_folder, out_dir)
     forced = set(force or [])
@@ -710,7 +716,22 @@ def run(
     except (BadInput, SpecError) as e:
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_SPEC) from None
-    run_plans(plans, dry_run, ex, cell_file)
+    run_plans(only_or_exit(plans, only), dry_run, ex, cell_file)
+
+
+def only_or_exit(plans, only: list[str] | None):
+    """`plans` cut to the stages `--only` names and what they read; exits if one names no
+    stage of any plan."""
+    from insertionctl.pipeline import only_stages
+
+    if not only:
+        return plans
+    for name in only:
+        if not any(s.name == name or s.kind == name for _, stages in plans for s in stages):
+            known = sorted({s.name for _, stages in plans for s in stages})
+            err.print(f"--only: no stage {name!r} in the plan ({', '.join(known)})", style="red")
+            raise typer.Exit(EXIT_SPEC)
+    return [(target, only_stages(stages, set(only))) for target, stages in plans]
 
 
 def run_plans(plans, dry_run: bool, ex, cell_file) -> list:

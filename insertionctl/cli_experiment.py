@@ -29,6 +29,7 @@ def experiment(
                                                                   "evaluations already made, naming those not yet made."),
     force: list[str] = typer.Option(None, "--force", help="Re-run this stage (collect, train, eval) and what follows, "
                                                           "in every arm."),
+    only: list[str] = typer.Option(None, "--only", help="As run's --only, in every arm."),
     workers: int = typer.Option(None, "--workers", min=1, help="Workers per collect and eval stage (as run)."),
     executor: str = typer.Option("local", "--executor", help=EXECUTOR_HELP),
     ray_address: str = typer.Option(None, "--ray-address", help=RAY_ADDRESS_HELP),
@@ -52,9 +53,10 @@ def experiment(
             out.print(f"{exp.name:<20} {len(exp.arms):>3} runs  {cli._first_sentence(exp.description)}")
         return
     ex = cli.executor_or_exit(executor, workers, ray_address, local_default=None)
-    bad_force = [f for f in (force or []) if f.split(":")[0] not in STAGE_KINDS]
-    if bad_force:
-        bad(f"--force: unknown stage {bad_force[0]!r} (collect, train, eval or eval:POLICY)")
+    for option, given_stages in (("--force", force), ("--only", only)):
+        unknown = [f for f in (given_stages or []) if f.split(":")[0] not in STAGE_KINDS]
+        if unknown:
+            bad(f"{option}: unknown stage {unknown[0]!r} (collect, train, eval or eval:POLICY)")
     for given in (out_dir, report_dir):
         if given is not None:
             cli._check(check_out_folder, given)
@@ -108,7 +110,7 @@ def experiment(
     except (BadInput, SpecError) as e:
         bad(str(e))
     if not report_only:
-        cli.run_plans(plans, dry_run, ex, None)
+        cli.run_plans(cli.only_or_exit(plans, only), dry_run, ex, None)
     if dry_run:
         return
     folder = report_dir or (exp.arms[0].folder.parent if exp.arms else Path("."))

@@ -213,6 +213,20 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
     return stages
 
 
+def only_stages(stages: list[Stage], only: set[str]) -> list[Stage]:
+    """The stages `only` names (a stage's name, or every stage of a kind) and the stages they
+    read, in plan order: a baseline's evaluation alone, or a network's with its training."""
+    by_name = {s.name: s for s in stages}
+    keep: set[str] = set()
+    todo = [s.name for s in stages if s.name in only or s.kind in only]
+    while todo:
+        name = todo.pop()
+        if name not in keep:
+            keep.add(name)
+            todo += by_name[name].needs
+    return [s for s in stages if s.name in keep]
+
+
 _SEED_FOLDER = re.compile(r"seed\d+")  # RunLayout.for_seed's folder names
 
 
