@@ -691,7 +691,7 @@ def run(
     Several tasks (`run tasks/*.yaml`) and training seeds (`--seeds 0,1`) run one after the
     other, each in its own folder; every plan is checked before the first stage runs. With
     --executor ray they run at once on the cluster, each stage as soon as its inputs are made."""
-    from insertionctl.pipeline import STAGE_KINDS, plan, run_targets
+    from insertionctl.pipeline import plan, run_targets
 
     given = list(paths or []) + [t for t in (task.split(",") if task else []) if t]
     if not given:
@@ -702,11 +702,7 @@ def run(
     r = _load_recipe_or_exit(recipe)
     cell_file = None if cell is None else load_cell_or_exit(cell)
     seed_list = _parse_seeds(seeds)
-    for option, given_stages in (("--force", force), ("--only", only)):
-        bad = [f for f in (given_stages or []) if f.split(":")[0] not in STAGE_KINDS]
-        if bad:
-            err.print(f"{option}: unknown stage {bad[0]!r} (collect, train, eval or eval:POLICY)", style="red")
-            raise typer.Exit(EXIT_SPEC)
+    stage_names_or_exit(force, only)
     if out_dir is not None:
         _check(check_out_folder, out_dir)
     forced = set(force or [])
@@ -717,6 +713,17 @@ def run(
         err.print(str(e), style="red")
         raise typer.Exit(EXIT_SPEC) from None
     run_plans(only_or_exit(plans, only), dry_run, ex, cell_file)
+
+
+def stage_names_or_exit(force: list[str] | None, only: list[str] | None) -> None:
+    """Exit with one line if --force or --only names a kind of stage there is not."""
+    from insertionctl.pipeline import STAGE_KINDS
+
+    for option, names in (("--force", force), ("--only", only)):
+        unknown = [f for f in (names or []) if f.split(":")[0] not in STAGE_KINDS]
+        if unknown:
+            err.print(f"{option}: unknown stage {unknown[0]!r} (collect, train, eval or eval:POLICY)", style="red")
+            raise typer.Exit(EXIT_SPEC)
 
 
 def only_or_exit(plans, only: list[str] | None):

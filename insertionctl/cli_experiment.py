@@ -41,7 +41,7 @@ def experiment(
     from insertionctl.experiment import (ExperimentError, list_experiments, load_experiment, resolve_experiment,
                                          stray_folders)
     from insertionctl.files import BadInput, check_out_folder
-    from insertionctl.pipeline import STAGE_KINDS, plan, run_targets, with_recipe_collection
+    from insertionctl.pipeline import plan, run_targets, with_recipe_collection
     from insertionctl.spec import SpecError
 
     if name is None:
@@ -53,10 +53,7 @@ def experiment(
             out.print(f"{exp.name:<20} {len(exp.arms):>3} runs  {cli._first_sentence(exp.description)}")
         return
     ex = cli.executor_or_exit(executor, workers, ray_address, local_default=None)
-    for option, given_stages in (("--force", force), ("--only", only)):
-        unknown = [f for f in (given_stages or []) if f.split(":")[0] not in STAGE_KINDS]
-        if unknown:
-            bad(f"{option}: unknown stage {unknown[0]!r} (collect, train, eval or eval:POLICY)")
+    cli.stage_names_or_exit(force, only)
     for given in (out_dir, report_dir):
         if given is not None:
             cli._check(check_out_folder, given)
