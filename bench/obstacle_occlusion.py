@@ -6,9 +6,10 @@
 For each evaluation trial, the same boxes, grasp and start as `insertionctl eval` draws (trial
 seed and index), then rays from each camera's eye to points around the hole's rim, at the
 trial's start pose and at a pose 5 mm above the true target (where the last corrections are
-read). A ray that meets a box is a hidden rim point. Beside it, the share of each view's pixels
-the boxes change at the start pose (the frame rendered with and without them). Each LABEL=EVAL_DIR puts every trial's
-outcome in that evaluation's trials.jsonl beside it, so hidden rims can be set against failures.
+read). A ray that meets a box is a hidden rim point. Beside it, the share of each view's
+pixels the boxes change at the start pose (the frame rendered with and without them). Each
+LABEL=EVAL_DIR puts every trial's outcome in that evaluation's trials.jsonl beside it, so
+hidden rims can be set against failures.
 """
 
 from __future__ import annotations
@@ -23,11 +24,11 @@ import numpy as np
 import pybullet as pb
 
 from insertionctl.evaluate.trials import (
-    TRIAL_VARIATION, place_trial_obstacles, start_trial, trial_grip, trial_rng, true_target,
+    TRIAL_VARIATION, start_trial, trial_grip, trial_rng, true_target,
 )
 from insertionctl.geometry.outline import hole_outline, transform
 from insertionctl.pose import Pose
-from insertionctl.robot.camera_rig import CameraConfig, camera_poses_in_tcp
+from insertionctl.robot.camera_rig import camera_poses_in_tcp
 from insertionctl.sim.cell import SimCell
 from insertionctl.spec import load_task
 from insertionctl.spec.frames import board_in_world, socket_in_world
@@ -93,7 +94,6 @@ def main() -> None:
     if any(len(e) != 2 for e in evals):
         raise SystemExit("give each evaluation as LABEL=FOLDER")
     results = {label: outcomes(Path(folder)) for label, folder in evals}
-    eyes_tcp, _, _ = camera_poses_in_tcp(CameraConfig())
     rim = rim_points(spec)
     lines = ["| trial | boxes | rim hidden at start: left / right | rim hidden 5 mm above: left / right | "
              "box pixels at start: left / right | "
@@ -101,14 +101,16 @@ def main() -> None:
              "|---|---|---|---|---|" + "---|" * len(evals)]
     hidden, pixels = [], []
     cell = SimCell(spec)
+    eyes_tcp, _, _ = camera_poses_in_tcp(cell.cfg.cameras)
     try:
         for i in range(a.trials):
             grip = trial_grip(cell, a.seed, i)
-            place_trial_obstacles(cell, a.seed, i)
+            # the draw `evaluate.trials.place_trial_obstacles` makes for this trial
+            boxes = obstacles_for(spec.evaluation.obstacles, spec.board, spec.socket, a.seed, TRIAL_VARIATION, i)
+            cell.set_obstacles(boxes)
             start, _, _ = start_trial(cell, trial_rng(a.seed, i), grip)
             near = true_target(cell, grip)
             near = Pose(near.position + np.r_[0.0, 0.0, 0.005], near.rotation)
-            boxes = obstacles_for(spec.evaluation.obstacles, spec.board, spec.socket, a.seed, TRIAL_VARIATION, i)
             client = boxes_client(spec, boxes)
             try:
                 at_start = hidden_fraction(client, [start.transform_point(e) for e in eyes_tcp], rim)
