@@ -4,7 +4,6 @@ older code can be told apart from a fresh one."""
 
 from __future__ import annotations
 
-import functools
 import subprocess
 from pathlib import Path
 
@@ -21,11 +20,11 @@ def _git(*args: str) -> str | None:
     return r.stdout.strip() if r.returncode == 0 else None
 
 
-@functools.lru_cache(maxsize=1)
 def code_version() -> dict:
     """{"version", "commit", "dirty"}: commit and dirty are None outside a git checkout (an
     installed wheel). Dirty means tracked files of the package differ from the commit, so the
-    commit alone does not say what ran."""
+    commit alone does not say what ran. Read afresh at each call: a long run's stages may start
+    from different commits of an editable checkout."""
     commit = _git("rev-parse", "HEAD")
     changed = _git("status", "--porcelain", "--untracked-files=no", "--", ".") if commit else None
     return {"version": __version__, "commit": commit, "dirty": None if changed is None else bool(changed)}

@@ -278,9 +278,20 @@ def _mark_done(stage: Stage, spec: TaskSpec, recipe: Recipe, started: float, ext
     timing = {"seconds": time.time() - started + earlier["seconds"]}
     if earlier["runs"]:
         timing.update(runs=earlier["runs"] + 1, seconds_known=earlier["known"])
+    # the code a stage began with made it; a checkout that moved on while it ran is named too
+    code, now = _started_code(stage), code_version()
+    stamp = {"code": code or now, **({"code_at_end": now} if code and code != now else {})}
     write_json(stage.folder / "stage.json", {"stage": stage.name, "settings": stage.settings, **timing,
-                                              **extra, "code": code_version(), "key": stage.key})
+                                              **extra, **stamp, "key": stage.key})
     (stage.folder / STARTED).unlink(missing_ok=True)
+
+
+def _started_code(stage: Stage) -> dict | None:
+    try:
+        code = json.loads((stage.folder / STARTED).read_text()).get("code")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return code if isinstance(code, dict) else None
 
 
 def _earlier_runs(stage: Stage) -> dict:
@@ -319,7 +330,7 @@ def _prepare_folder(stage: Stage, earlier: dict) -> None:
             shutil.rmtree(stage.folder)
     write_json(stage.folder / STARTED, {"stage": stage.name, "key": stage.key, "started": time.time(),
                                          "earlier_s": earlier["seconds"], "runs": earlier["runs"] + 1,
-                                         "known": earlier["known"]})
+                                         "known": earlier["known"], "code": code_version()})
 
 
 @dataclass(frozen=True)

@@ -77,9 +77,15 @@ def stage_record(folder: Path) -> dict | None:
 
 
 def commit_label(stage: dict | None) -> str:
-    """Short commit of the code that made a stage, "+edits" where its tracked files differed."""
-    code = (stage or {}).get("code") or {}
-    commit = code.get("commit")
+    """Short commit of the code that made a stage, "+edits" where its tracked files differed;
+    "A..B" where the checkout moved from A to B while the stage ran."""
+    start = _short((stage or {}).get("code"))
+    end = (stage or {}).get("code_at_end")
+    return f"{start}..{_short(end)}" if end and start != "-" and _short(end) != start else start
+
+
+def _short(code) -> str:
+    commit = code.get("commit") if isinstance(code, dict) else None
     if not commit:
         return "-"
     return commit[:7] + ("+edits" if code.get("dirty") else "")
