@@ -149,3 +149,54 @@ def test_a_thin_wall_is_exact_on_the_base_and_too_many_thin_boxes_are_refused():
         assert create_body(client, thick, Pose.identity(), [1, 1, 1, 1], mass=0.01, visual=False) >= 0
     finally:
         pb.disconnect(client)
+
+
+KEYED = "bench/heldout/xlr3_keyed.yaml"  # a round shell with a key groove around three contacts
+
+
+def test_a_bored_pin_keeps_its_lobe_as_a_rib_clear_of_the_bores():
+    spec = load_task(KEYED)
+    pin = spec.plug.pins[0]
+    feet = [p.footprint() for p in plug_parts(spec.plug)[:-1]]
+    c = spec.plug.clearance
+    # the groove is 2.5 mm wide, from the bore out to y = 8.95 mm: the rib is it less the clearance
+    assert _inside_any(np.array([0.0, 8.4 * MM]), feet) and _inside_any(np.array([0.9 * MM, 8.6 * MM]), feet)
+    assert not _inside_any(np.array([0.0, 8.95 * MM - c + 0.01 * MM]), feet)
+    assert not _inside_any(np.array([1.25 * MM - c + 0.01 * MM, 8.4 * MM]), feet)
+    for bore in bore_outlines(pin.bores, pin.inset):
+        assert not any(len(x := intersect_convex(f, bore)) >= 3 and polygon_area(x) > 1e-12 for f in feet)
+
+
+def _first_contact_turn(cell) -> float:
+    """How far (rad) the plug, 2 mm above full insertion, turns about its axis before it touches."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_sim_oracle import _touches
+
+    from insertionctl.pose import Pose, rotation_from_rotvec
+
+    lifted = cell.inserted_plug @ Pose(np.array([0.0, 0.0, 0.002]), np.eye(3))
+    cell.reset(cell.approach_pose(0.05))
+    free, stuck = 0.0, np.radians(10.0)
+    assert not _touches(cell, lifted) and _touches(cell, lifted @ Pose(np.zeros(3), rotation_from_rotvec([0, 0, stuck])))
+    for _ in range(16):
+        mid = 0.5 * (free + stuck)
+        turned = lifted @ Pose(np.zeros(3), rotation_from_rotvec([0, 0, mid]))
+        free, stuck = (free, mid) if _touches(cell, turned) else (mid, stuck)
+    return free
+
+
+def test_the_key_rib_stops_a_turn_the_contacts_alone_would_allow():
+    from insertionctl.sim.cell import SimCell
+
+    turns = {}
+    for path in (KEYED, "bench/heldout/xlr3.yaml"):
+        with SimCell(load_task(path), cameras=False) as cell:
+            turns[path] = np.degrees(_first_contact_turn(cell))
+    # the rib's outer corner (0.95, 8.65) mm meets the groove's side at x = 1.25 mm
+    corner = np.hypot(0.95, 8.65)
+    expected = np.degrees(np.arcsin(1.25 / corner) - np.arctan2(0.95, 8.65))
+    assert turns[KEYED] == pytest.approx(expected, abs=0.05)
+    assert turns["bench/heldout/xlr3.yaml"] > 1.5 * turns[KEYED]  # there the contacts' bores stop it

@@ -342,8 +342,8 @@ _HOLE = "    - profile: {kind: rectangle, width_mm: 10, height_mm: 6}\n      dep
     ("      posts:\n        - profile: {kind: circle, diameter_mm: 2}\n          height_mm: 13\n",
      "socket.holes[0].posts[0].height_mm", "must be <= the hole depth 12 mm (got 13)"),
     ("      lobes:\n        - profile: {kind: rectangle, width_mm: 2, height_mm: 2}\n          offset_mm: [0, 3.5]\n"
-     "      posts:\n        - profile: {kind: circle, diameter_mm: 2}\n          height_mm: 5\n",
-     "socket.holes[0].posts", "a hole takes lobes or posts, not both"),
+     "      posts:\n        - profile: {kind: circle, diameter_mm: 1}\n          offset_mm: [0, 1.2]\n          height_mm: 5\n",
+     "socket.holes[0].lobes[0].offset_mm", "reaches posts[0]'s bore"),
 ])
 def test_lobes_and_posts_that_cannot_be_built_are_refused(write_task, extra, where, message):
     problem = only_problem(write_task(BASE.replace(_HOLE, _HOLE + extra)))

@@ -408,8 +408,10 @@ def _check_lobes_and_posts(socket, plug) -> Iterator[Finding]:
             yield (*loc, "lobes" if hole.lobes else "posts"), "a lock's keyway takes no lobes or posts"
         if plug.pins is not None:
             yield ("plug", "pins"), f"socket.holes[{i}] has lobes or posts: its pin must be derived (leave plug.pins out)"
-        if hole.lobes and hole.posts:  # a bored pin is built of boxes along one convex outline
-            yield (*loc, "posts"), "a hole takes lobes or posts, not both"
+        for j, k in _lobes_on_posts(hole, c):  # a bored pin's lobes are solids of their own beside its walls
+            yield (*loc, "lobes", j, "offset_mm"), (
+                f"reaches posts[{k}]'s bore: the lobe's box grown by 2 x {_num(c)} mm clearance and the post's by "
+                f"{_num(c)} mm must not overlap")
         main = np.array(_bbox_mm(hole.profile)) / 2
         for j, lobe in enumerate(hole.lobes):
             reach = _half_extents(deg(lobe.yaw_deg), *_bbox_mm(lobe.profile))
@@ -426,6 +428,17 @@ def _check_lobes_and_posts(socket, plug) -> Iterator[Finding]:
                 )
             if post.height_mm > hole.depth_mm:
                 yield (*loc, "posts", j, "height_mm"), f"must be <= the hole depth {_num(hole.depth_mm)} mm (got {_num(post.height_mm)})"
+
+
+def _lobes_on_posts(hole, c: float) -> Iterator[tuple[int, int]]:
+    """(lobe, post) pairs whose boxes, grown as the pin's pieces are, overlap: the lobe would
+    fill the post's bore."""
+    for j, lobe in enumerate(hole.lobes):
+        reach = _half_extents(deg(lobe.yaw_deg), *_bbox_mm(lobe.profile)) + 2 * c
+        for k, post in enumerate(hole.posts):
+            room = _half_extents(deg(post.yaw_deg), *_bbox_mm(post.profile)) + c
+            if np.all(np.abs(np.subtract(lobe.offset_mm, post.offset_mm)) < reach + room - FIT_TOLERANCE_MM):
+                yield j, k
 
 
 def _check_explicit_pins(socket, plug) -> Iterator[Finding]:

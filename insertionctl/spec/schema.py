@@ -205,7 +205,8 @@ class HoleDoc(_Doc):
     lobes: list[LobeDoc] = Field(
         default_factory=list, max_length=16,
         description="Convex pieces joined to the profile, touching or overlapping it, for outlines that are not convex "
-        "(a latch notch, a key's wards); the pin gets the same lobes.")
+        "(a latch notch, a key's wards, a shell's key groove); the pin gets the same lobes, beside its bores where "
+        "the hole has posts too.")
     posts: list[PostDoc] = Field(
         default_factory=list, max_length=16,
         description="Islands standing on the hole floor (a tongue, a centre pin); the pin gets a bore around each, "
