@@ -9,6 +9,7 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -310,3 +311,23 @@ def test_experiments_measured_before_the_default_collection_changed_keep_their_s
         spec = load_task(resolve_task(arm.task) if not arm.task.endswith(".yaml") else arm.task)
         assert not spec.collection.regrasp
         assert keys(spec, arm.recipe) == keys(spec, then), arm.label
+
+
+def test_the_grasp_yaw_study_turns_the_grasp_on_tasks_without_a_quarter_turn_symmetry():
+    """Its rows compare with the robustness study's square_peg rows: the same edits, conditions
+    and data files, on other tasks."""
+    from insertionctl.spec import load_task
+
+    study = load_experiment(Path(__file__).resolve().parents[1] / "bench" / "studies" / "grasp_yaw_tasks.yaml")
+    robustness = load_experiment(resolve_experiment("robustness"))
+    plain = {a.base_task: a for a in study.arms if a.arm == "plain"}
+    data = {a.base_task: a for a in study.arms if a.arm == "grasp_data_nominal"}
+    assert set(plain) == set(data) == {"ac_2pin", "usb"}
+    square = {a.arm: a for a in robustness.arms}
+    for task in ("ac_2pin", "usb"):
+        assert plain[task].recipe.collect == square["plain"].recipe.collect
+        assert plain[task].recipe.eval == square["plain"].recipe.eval
+        turned = load_task(dict(plain[task].conditions)["grasp_yaw"])
+        trained = load_task(data[task].task)
+        assert turned.evaluation.grasp_yaw == trained.evaluation.grasp_yaw == pytest.approx(np.radians(45))
+        assert trained.collection.grasp_yaws == load_task(square["grasp_data_nominal"].task).collection.grasp_yaws
