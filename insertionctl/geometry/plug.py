@@ -31,9 +31,9 @@ def _root(plug: Plug) -> float:
 def pin_parts(pin: Pin, inset: float, z_low: float, z_high: float) -> list[Part]:
     """Collision parts of one pin spanning [z_low, z_high] (m) in the plug frame, its profile
     shrunk by `inset` on every side: a Box for a rectangle, otherwise one convex Prism of the
-    inset outline; a shell's walls as boxes, beside its lobes. Rounded pins are not built from boxes plus cylinders: Bullet's
-    cylinder-versus-convex-mesh distance is far less exact than the polygon's facet error
-    (docs/decisions/0013-pybullet-margins-and-lock-limits.md)."""
+    inset outline; a shell's walls as boxes, beside its lobes. Rounded pins are not built from
+    boxes plus cylinders: Bullet's cylinder-versus-convex-mesh distance is far less exact than
+    the polygon's facet error (docs/decisions/0013-pybullet-margins-and-lock-limits.md)."""
     main, *lobes = [transform(piece, pin.offset, pin.yaw) for piece in pin_pieces(replace(pin, inset=inset))]
     if pin.bores:  # a shell or a sleeve: its walls are thinner than a convex mesh can be
         outer = transform(pin_outline(pin.profile, inset, pin.segments), pin.offset, pin.yaw)
