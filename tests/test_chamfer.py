@@ -6,9 +6,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import pybullet as pb
 import pytest
 from conftest import BASE, line_of
+from contact_probe import touches
 
 from insertionctl.geometry.chamfer import REACH, grown
 from insertionctl.geometry.outline import polygon_area
@@ -16,7 +16,6 @@ from insertionctl.geometry.primitives import BevelledPrism, Wedge
 from insertionctl.geometry.socket import socket_parts
 from insertionctl.policy.oracle import run_oracle
 from insertionctl.pose import Pose
-from insertionctl.sim.bodies import set_body_pose
 from insertionctl.sim.cell import SimCell
 from insertionctl.spec import SpecError, load_task, resolve_task
 from insertionctl.spec.fingerprint import spec_dict, spec_hash
@@ -81,22 +80,16 @@ def test_no_chamfer_builds_the_sharp_board():
     assert max(p.z_range[1] for p in parts) == 0.0
 
 
-def _touches(cell, pose: Pose) -> bool:
-    set_body_pose(cell.client, cell.bodies.plug, pose)
-    pb.performCollisionDetection(physicsClientId=cell.client)
-    return any(pb.getClosestPoints(cell.bodies.plug, b, 0.0, physicsClientId=cell.client) for b in cell.bodies.board)
-
-
 def _stop_depth(cell, offset: float) -> float:
     """How far below the board's top face (m) the pin tips can be lowered at `offset` (m)
     along the socket's x before they touch; bisection to well under a micrometre."""
     depth = cell.spec.socket.insertion_depth
     low, high = depth - 0.003, depth + 0.003  # lift above the inserted pose: touching, free
-    if not _touches(cell, cell.inserted_plug @ Pose(np.array([offset, 0.0, low]), np.eye(3))):
+    if not touches(cell, cell.inserted_plug @ Pose(np.array([offset, 0.0, low]), np.eye(3))):
         return 0.003
     for _ in range(25):
         mid = 0.5 * (low + high)
-        if _touches(cell, cell.inserted_plug @ Pose(np.array([offset, 0.0, mid]), np.eye(3))):
+        if touches(cell, cell.inserted_plug @ Pose(np.array([offset, 0.0, mid]), np.eye(3))):
             low = mid
         else:
             high = mid

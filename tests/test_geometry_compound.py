@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from contact_probe import touches
 
 from insertionctl.geometry.compound import bore_outlines, hole_pieces, pin_pieces, post_outlines
 from insertionctl.geometry.outline import halfplanes, intersect_convex, point_in_convex, polygon_area
@@ -169,22 +170,16 @@ def test_a_bored_pin_keeps_its_lobe_as_a_rib_clear_of_the_bores():
 
 def _first_contact_turn(cell) -> float:
     """How far (rad) the plug, 2 mm above full insertion, turns about its axis before it touches."""
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).parent))
-    from test_sim_oracle import _touches
-
     from insertionctl.pose import Pose, rotation_from_rotvec
 
     lifted = cell.inserted_plug @ Pose(np.array([0.0, 0.0, 0.002]), np.eye(3))
     cell.reset(cell.approach_pose(0.05))
     free, stuck = 0.0, np.radians(10.0)
-    assert not _touches(cell, lifted) and _touches(cell, lifted @ Pose(np.zeros(3), rotation_from_rotvec([0, 0, stuck])))
+    assert not touches(cell, lifted) and touches(cell, lifted @ Pose(np.zeros(3), rotation_from_rotvec([0, 0, stuck])))
     for _ in range(16):
         mid = 0.5 * (free + stuck)
         turned = lifted @ Pose(np.zeros(3), rotation_from_rotvec([0, 0, mid]))
-        free, stuck = (free, mid) if _touches(cell, turned) else (mid, stuck)
+        free, stuck = (free, mid) if touches(cell, turned) else (mid, stuck)
     return free
 
 

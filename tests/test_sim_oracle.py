@@ -2,14 +2,13 @@
 simulated gap equals the spec's clearance."""
 
 import numpy as np
-import pybullet as pb
 import pytest
+from contact_probe import touches
 
 from insertionctl.geometry.compound import hole_pieces, post_outlines
 from insertionctl.geometry.outline import halfplanes, transform
 from insertionctl.policy.oracle import run_oracle
 from insertionctl.pose import Pose
-from insertionctl.sim.bodies import set_body_pose
 from insertionctl.sim.cell import SimCell
 from insertionctl.spec import list_tasks, load_task
 
@@ -46,16 +45,6 @@ def test_negative_control_stays_out_and_is_felt(cell):
         assert r.peak_force_n < 60.0  # bounded by the impedance clip, not a crash into the board
 
 
-def _touches(cell, plug_pose: Pose) -> bool:
-    """Whether contact generation (distance threshold 0, what the solver acts on) finds any
-    plug-wall point with the plug at `plug_pose`."""
-    c = cell.client
-    set_body_pose(c, cell.bodies.plug, plug_pose)
-    pb.performCollisionDetection(physicsClientId=c)
-    others = list(cell.bodies.board) + ([cell.bodies.lock] if cell.bodies.lock is not None else [])
-    return any(pb.getClosestPoints(cell.bodies.plug, body, 0.0, physicsClientId=c) for body in others)
-
-
 def _travel_to_wall(spec, u) -> float:
     """How far (m) the pins move along `u` (plug frame) before a wall stops them: every wall
     stands the clearance off, so the wall facing `u` most squarely is met first, after
@@ -81,15 +70,15 @@ def test_gap_to_walls_equals_clearance(cell):
     exactly, as the geometry says."""
     lifted = cell.inserted_plug @ Pose(np.array([0.0, 0.0, 0.002]), np.eye(3))
     cell.reset(cell.approach_pose(0.05))
-    assert not _touches(cell, lifted)
+    assert not touches(cell, lifted)
     for direction in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]):
         u = np.array(direction, dtype=float)
         clearance = _travel_to_wall(cell.spec, u[:2])
         free, stuck = 0.0, 3.0 * clearance
-        assert _touches(cell, lifted @ Pose(stuck * u, np.eye(3))), f"no wall within {stuck * 1e3:.2f} mm along {direction}"
+        assert touches(cell, lifted @ Pose(stuck * u, np.eye(3))), f"no wall within {stuck * 1e3:.2f} mm along {direction}"
         for _ in range(20):  # bisection to about 1 um
             mid = 0.5 * (free + stuck)
-            if _touches(cell, lifted @ Pose(mid * u, np.eye(3))):
+            if touches(cell, lifted @ Pose(mid * u, np.eye(3))):
                 stuck = mid
             else:
                 free = mid

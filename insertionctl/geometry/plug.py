@@ -13,9 +13,9 @@ from dataclasses import replace
 import numpy as np
 
 from insertionctl.geometry.compound import bore_outlines, pin_pieces
-from insertionctl.geometry.outline import inradius, pin_outline, transform
+from insertionctl.geometry.outline import pin_outline, transform
 from insertionctl.geometry.primitives import Box, Part, Prism, extrude
-from insertionctl.geometry.walls import THIN_MESH, wall_boxes
+from insertionctl.geometry.walls import solid_parts, wall_boxes
 from insertionctl.spec.task import Pin, Plug
 
 # Profiles whose inset is exactly a union of boxes and cylinders (a rounded rectangle inset
@@ -34,14 +34,14 @@ def pin_parts(pin: Pin, inset: float, z_low: float, z_high: float) -> list[Part]
     inset outline; a shell's walls as boxes, beside its lobes. Rounded pins are not built from
     boxes plus cylinders: Bullet's cylinder-versus-convex-mesh distance is far less exact than
     the polygon's facet error (docs/decisions/0013-pybullet-margins-and-lock-limits.md)."""
-    main, *lobes = [transform(piece, pin.offset, pin.yaw) for piece in pin_pieces(replace(pin, inset=inset))]
+    pieces = [transform(p, pin.offset, pin.yaw) for p in pin_pieces(replace(pin, inset=inset))] if pin.lobes else []
     if pin.bores:  # a shell or a sleeve: its walls are thinner than a convex mesh can be
         outer = transform(pin_outline(pin.profile, inset, pin.segments), pin.offset, pin.yaw)
         bores = [transform(b, pin.offset, pin.yaw) for b in bore_outlines(pin.bores, inset, pin.segments)]
         # a key rib on the shell: a solid beside the walls, which the loader keeps clear of the bores
-        return list(wall_boxes(outer, bores, z_low, z_high)) + [p for piece in lobes for p in _solid(piece, z_low, z_high)]
+        return wall_boxes(outer, bores, z_low, z_high) + [p for lobe in pieces[1:] for p in solid_parts(lobe, z_low, z_high)]
     if pin.lobes:
-        return [extrude(piece, z_low, z_high) for piece in [main, *lobes]]
+        return [extrude(piece, z_low, z_high) for piece in pieces]
     if pin.profile.kind == "rectangle":
         w, h, c = pin.profile.width, pin.profile.height, inset
         if min(w, h) / 2.0 - c <= _MIN_SIZE:
@@ -50,16 +50,6 @@ def pin_parts(pin: Pin, inset: float, z_low: float, z_high: float) -> list[Part]
         return [Box((w / 2.0 - c, h / 2.0 - c, (z_high - z_low) / 2.0), centre, pin.yaw)]
     verts = transform(pin_outline(pin.profile, inset, pin.segments), (0.0, 0.0), pin.yaw)
     return [Prism(tuple(map(tuple, verts)), (z_high - z_low) / 2.0, (*pin.offset, (z_high + z_low) / 2.0))]
-
-
-def _solid(outline: np.ndarray, z_low: float, z_high: float) -> list[Part]:
-    """A convex piece as one part; one too thin for a convex mesh's margin as boxes."""
-    part = extrude(outline, z_low, z_high)
-    if isinstance(part, Box):  # a rib thinner than the margin goes on the base, as a wall does
-        return [replace(part, wall=min(part.half_extents[:2]) < THIN_MESH)]
-    if inradius(outline) >= THIN_MESH:
-        return [part]
-    return list(wall_boxes(outline, [], z_low, z_high))
 
 
 def plug_parts(plug: Plug) -> list[Part]:

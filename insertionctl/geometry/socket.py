@@ -21,16 +21,16 @@ around the lock axis, `lock.lock_depth` deep; the keyway itself belongs to `lock
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from insertionctl.geometry.chamfer import bevelled_post, chamfer_parts, grown
 from insertionctl.geometry.compound import hole_pieces, post_outlines
 from insertionctl.geometry.lock import lock_depth
-from insertionctl.geometry.outline import DEFAULT_SEGMENTS, hole_outline, inradius, subtract_convex, transform
-from insertionctl.geometry.primitives import Box, Part, extrude
-from insertionctl.geometry.walls import THIN_MESH, wall_boxes
+from insertionctl.geometry.outline import DEFAULT_SEGMENTS, hole_outline, subtract_convex, transform
+from insertionctl.geometry.primitives import Part, extrude
+from insertionctl.geometry.walls import solid_parts
 from insertionctl.spec.task import Board, Profile, Socket
 
 WINDOW_MARGIN = 0.003  # m of board around each hole's bounding box that its window takes
@@ -126,10 +126,6 @@ def _rect_polygon(r: Rect) -> np.ndarray:
     return np.array([[r[0], r[1]], [r[2], r[1]], [r[2], r[3]], [r[0], r[3]]])
 
 
-def _is_rectangle(outline) -> bool:
-    return isinstance(extrude(outline, 0.0, 1.0), Box)
-
-
 def socket_parts(board: Board, socket: Socket, lock_clearance: float = 0.0002,
                  segments: int | None = None) -> list[Part]:
     """Collision parts of the board with its holes, in the board frame (m).
@@ -158,10 +154,6 @@ def socket_parts(board: Board, socket: Socket, lock_clearance: float = 0.0002,
         for outline, height in hole.posts:
             if c > 0.0:  # a mesh of its own, on a static base, whatever its size
                 parts.append(bevelled_post(outline, floor, floor + height, c))
-            elif inradius(outline) < THIN_MESH and not _is_rectangle(outline):
-                parts += wall_boxes(outline, [], floor, floor + height)
-            else:
-                post = extrude(outline, floor, floor + height)
-                # a tongue thinner than the margin is a wall
-                parts.append(replace(post, wall=min(post.half_extents[:2]) < THIN_MESH) if isinstance(post, Box) else post)
+            else:  # a tongue thinner than the margin is a wall
+                parts += solid_parts(outline, floor, floor + height)
     return parts

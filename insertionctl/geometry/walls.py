@@ -13,10 +13,12 @@ surface.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from insertionctl.geometry.outline import halfplanes, intersect_convex, polygon_area
-from insertionctl.geometry.primitives import Box
+from insertionctl.geometry.outline import halfplanes, inradius, intersect_convex, polygon_area
+from insertionctl.geometry.primitives import Box, Part, extrude
 
 # Convex meshes with a smaller inradius than this are built from boxes: Bullet's 1 mm margin on
 # a link, plus room for the shrunk mesh to keep its shape.
@@ -113,3 +115,14 @@ def wall_boxes(outer: np.ndarray, bores: list[np.ndarray], z_low: float, z_high:
                 length = float(np.linalg.norm(b - a))
             boxes.append(_box(make(d, a, b, n_b[i], length), z_low, z_high))
     return boxes
+
+
+def solid_parts(outline: np.ndarray, z_low: float, z_high: float) -> list[Part]:
+    """A convex solid over [z_low, z_high] (a post, a key rib): one Box, marked a wall where it
+    is thinner than the margin; one convex mesh; or, too thin for a mesh, boxes on its surface."""
+    part = extrude(outline, z_low, z_high)
+    if isinstance(part, Box):
+        return [replace(part, wall=min(part.half_extents[:2]) < THIN_MESH)]
+    if inradius(outline) >= THIN_MESH:
+        return [part]
+    return wall_boxes(outline, [], z_low, z_high)
