@@ -32,11 +32,6 @@ one step, it slides (docs/decisions/0026-unload-every-other-step.md).
 A fifth, with `execution.face_search_mm`: a press on the face that stops lowering hands the
 lateral step to a small spiral search around that point (policy.face_search,
 docs/decisions/0031-face-search.md).
-
-A sixth, with `execution.approach`: from a height above the socket's face to a depth below it,
-a step lowers at most the approach speed times the step period. A plug landing off the
-hole at the full lowering speed strikes the face, and the blow is the trial's peak force
-(docs/decisions/0032-slow-approach.md).
 """
 
 from __future__ import annotations
@@ -95,7 +90,6 @@ class ResidualPolicy:
         self.tilt_reference = target.rotation if held else None
         self.pressed_steps = 0
         self.search = None if ex.face_search is None else FaceSearch(ex.face_search, cell.spec.plug.clearance)
-        self.band = approach_band(cell)
 
     def next_point(self, cell, obs: Observation) -> Pose:
         if obs.pose.position[2] < self.z_engaged:
@@ -108,8 +102,6 @@ class ResidualPolicy:
         # contact-force comparison
         left = obs.pose.position[2] - self.z_floor
         delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
-        if self.band is not None:
-            delta[2] = self.band.limit(obs.pose.position[2], delta[2])
         ex = cell.spec.execution
         pressed = float(np.linalg.norm(obs.wrench.force)) > ex.contact_force
         searching = None
@@ -133,32 +125,6 @@ class ResidualPolicy:
             self.region.check(obs.pose)
             point = self.region.clip(point)
         return point
-
-
-class ApproachBand:
-    """Where lowering is slow: TCP heights from `top` down to `bottom` (m, world z), at most
-    `step` (m) lower per residual step."""
-
-    def __init__(self, top: float, bottom: float, step: float):
-        self.top, self.bottom, self.step = top, bottom, step
-
-    def limit(self, z: float, dz: float) -> float:
-        """The step's lowering `dz` (m, negative down) from height `z`, slowed in the band; a step
-        from above it may reach at most one slow step into it, so the plug is in the band at the
-        slow speed before it can touch."""
-        if dz >= 0.0 or z <= self.bottom:
-            return dz
-        return max(dz, min(z, self.top) - self.step - z)
-
-
-def approach_band(cell) -> ApproachBand | None:
-    """The task's `execution.approach` band for this cell (None when off), about the socket's
-    top face: z_0 plus the depth, a prior the robot has."""
-    ap = cell.spec.execution.approach
-    if ap is None:
-        return None
-    face = cell.final_pose.position[2] + cell.spec.socket.insertion_depth
-    return ApproachBand(face + ap.height, face - ap.depth, ap.speed * cell.spec.execution.step_period)
 
 
 def tilt_limited(rotation: np.ndarray, reference: np.ndarray, limit: float) -> np.ndarray:

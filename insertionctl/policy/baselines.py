@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from insertionctl.correction import correction
-from insertionctl.policy.base import ResidualPolicy, approach_band
+from insertionctl.policy.base import ResidualPolicy
 from insertionctl.policy.oracle import oracle_target
 from insertionctl.pose import Pose
 from insertionctl.robot.interface import Observation
@@ -48,9 +48,6 @@ class SpiralPolicy:
         self.contact_z = None
         self.s = 0.0  # arc length travelled on the spiral
         self.inserting = False
-        # with execution.approach, its descent to the first touch is as slow as the learned
-        # policy's near the face: both then strike the face at the same speed
-        self.band = approach_band(cell)
 
     def _spiral_offset(self) -> np.ndarray:
         # r = b * phi with b = pitch / 2 pi; arc length ~ b phi^2 / 2
@@ -64,8 +61,7 @@ class SpiralPolicy:
             if abs(obs.wrench.force[2]) > self.contact_force:
                 self.contact_z = p[2]
             else:
-                dz = -self.lowering_step if self.band is None else self.band.limit(p[2], -self.lowering_step)
-                return Pose(np.r_[self.target.position[:2], p[2] + dz], self.target.rotation)
+                return Pose(np.r_[self.target.position[:2], p[2] - self.lowering_step], self.target.rotation)
         if self.inserting or p[2] < self.contact_z - self.drop:
             self.inserting = True
             return Pose(np.r_[p[:2], p[2] - self.lowering_step], self.target.rotation)

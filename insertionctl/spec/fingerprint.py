@@ -24,7 +24,7 @@ def spec_dict(spec: TaskSpec) -> dict:
     """Every resolved field, SI units, tuples as lists; `source` left out."""
     d = dataclasses.asdict(spec)
     d.pop("source", None)
-    for name in ("tilt_limit", "unload_every", "face_search", "approach"):  # added later: off (None), Algorithm 2 as before
+    for name in ("tilt_limit", "unload_every", "face_search"):  # added later: off (None), Algorithm 2 as before
         if name in d["execution"] and d["execution"][name] is None:
             d["execution"].pop(name)
     # added later: without a post below the face both values act alike, so those specs keep their hash

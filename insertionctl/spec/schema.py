@@ -347,21 +347,6 @@ class BoardMotionDoc(_Doc):
                                                                                 "and out.")
 
 
-class ApproachDoc(_Doc):
-    """A slower descent where the plug may first touch the socket: from a height above its top
-    face (known from z_0) to a depth below it. A plug that lands on the face or a chamfer at
-    the full lowering speed strikes it, and that blow, not the press, is the largest force a
-    wrist feels in most trials that touch."""
-
-    height_mm: PositiveLength = Field(1.0, description="The slow descent starts once the pin tips are this far above "
-                                                       "the socket's top face (mm).")
-    depth_mm: NonNegativeLength = Field(1.0, description="It ends once they are this far below the top face, past "
-                                                         "the entry chamfer (mm).")
-    speed_mm_s: Annotated[float, Field(gt=0, le=1000)] = Field(
-        6.0, description="Lowering speed in the slow band (mm/s): each residual step lowers at most this times "
-                         "step_period_s.")
-
-
 class ObstaclesDoc(_Doc):
     """Distractor boxes on the board around the socket, drawn afresh per trial (or per
     collection iteration): count, size and place, kept clear of the socket."""
@@ -449,11 +434,6 @@ class ExecutionDoc(_Doc):
                           "spiral around where it stalled, out to this radius, its turns at most twice the clearance "
                           "apart; where it drops it is held there, and where the spiral ends the network steps again "
                           "(docs/decisions/0031-face-search.md). null: the network alone (mm).")
-    approach: ApproachDoc | None = Field(
-        None, description="Lower slowly where the plug may first touch the socket, from approach.height_mm above the "
-                          "top face to approach.depth_mm below it; the spiral search descends to its first touch the same "
-                          "way (docs/decisions/0032-slow-approach.md). null: the full lowering speed all the way, as "
-                          "Algorithm 2 is written.")
     turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "

@@ -240,15 +240,6 @@ class Collection:
 
 
 @dataclass(frozen=True)
-class Approach:
-    """Lowering slowed to `speed` from `height` above the socket's top face to `depth` below it."""
-
-    height: float = 0.001  # m above the top face
-    depth: float = 0.001  # m below the top face
-    speed: float = 0.006  # m/s
-
-
-@dataclass(frozen=True)
 class Execution:
     """Algorithm 2 parameters (residual policy)."""
 
@@ -268,7 +259,6 @@ class Execution:
     tilt_limit: float | None = 0.0  # residual steps command at most this tilt from the start's (rad); None: any
     engaged_from: Literal["face", "posts"] = "posts"  # engaged_depth counts from the face, or below the deepest post top
     face_search: float | None = None  # a stalled press searches a spiral out to this radius (m); None: off
-    approach: Approach | None = None  # the slow band above the socket's face; None: full lowering speed
 
 
 @dataclass(frozen=True)
