@@ -46,11 +46,12 @@ def test_a_plug_found_outside_stops_the_trial():
         region.check(_turned(START, 0.0, 0.0, 0.0, -np.radians(60.0)))
 
 
-@pytest.mark.parametrize("bounded", [False, True])
-def test_a_runaway_corrector_is_held_to_the_region_in_closed_loop(bounded):
+@pytest.mark.parametrize("bounded, stop", [(False, False), (False, True), (True, True)])
+def test_a_runaway_corrector_is_held_to_the_region_in_closed_loop(bounded, stop):
     """A corrector that keeps asking for 2 mm and 6 deg more every step, as the runaway networks
-    did: unbounded it turns the peg far past any localization error; bounded it holds the
-    commands to the region, and the trial ends with the peg inside it."""
+    did: with neither bound nor stop it turns the peg far past any localization error; the
+    runaway stop (the default) ends the trial just past its margin; bounded holds the commands
+    to the region, and the trial ends with the peg inside it."""
     import dataclasses
     import math
 
@@ -62,6 +63,8 @@ def test_a_runaway_corrector_is_held_to_the_region_in_closed_loop(bounded):
 
     spec = load_task(resolve_task("square_peg"))
     spec = dataclasses.replace(spec, evaluation=dataclasses.replace(spec.evaluation, timeout=2.0))
+    if not stop:
+        spec = dataclasses.replace(spec, execution=dataclasses.replace(spec.execution, runaway_stop=None))
     ex, ev = spec.execution, spec.evaluation
     runaway = np.r_[0.002, 0.0, 0.0, 0.0, 0.0, math.radians(6.0)]
     with SimCell(spec, cameras=False) as cell:
@@ -76,6 +79,12 @@ def test_a_runaway_corrector_is_held_to_the_region_in_closed_loop(bounded):
         assert turned <= ev.b_theta + MARGIN_YAW + math.radians(1.0)
         moved = abs(end.position[0] - policy_start(spec, trial).position[0])
         assert moved <= ev.b_xy + MARGIN_XY + SLACK_XY
+    elif stop:
+        assert trial.error.startswith("LeftRegion") and "runaway stop" in trial.error
+        # it stops at the first step measured past the margin (here sideways), long before 45 deg
+        moved = abs(end.position[0] - policy_start(spec, trial).position[0])
+        assert ev.b_xy + ex.runaway_stop.beyond_xy < moved <= ev.b_xy + ex.runaway_stop.beyond_xy + 0.0025
+        assert turned < ev.b_theta + ex.runaway_stop.beyond_yaw
     else:
         assert turned > math.radians(45.0)
 

@@ -32,6 +32,10 @@ one step, it slides (docs/decisions/0026-unload-every-other-step.md).
 A fifth, with `execution.face_search_mm`: a press on the face that stops lowering hands the
 lateral step to a small spiral search around that point (policy.face_search,
 docs/decisions/0031-face-search.md).
+
+And with `execution.runaway_stop` (on by default): a trial whose TCP goes that far beyond the
+region the localization error allows stops as a failure, `LeftRegion`; unlike `bounded`, no
+correction is clipped (docs/decisions/0033-runaway-stop.md).
 """
 
 from __future__ import annotations
@@ -86,12 +90,15 @@ class ResidualPolicy:
             z0 + cell.spec.socket.insertion_depth - below - ex.engaged_depth
         ev = cell.spec.evaluation
         self.region = Region.for_trial(target, ev.b_xy, ev.b_theta) if self.bounded else None
+        self.runaway = Region.runaway(target, cell.spec)
         held = ex.tilt_limit is not None and not self.corrects_tilt
         self.tilt_reference = target.rotation if held else None
         self.pressed_steps = 0
         self.search = None if ex.face_search is None else FaceSearch(ex.face_search, cell.spec.plug.clearance)
 
     def next_point(self, cell, obs: Observation) -> Pose:
+        if self.runaway is not None:
+            self.runaway.check(obs.pose)
         if obs.pose.position[2] < self.z_engaged:
             delta = np.zeros(6)
         else:

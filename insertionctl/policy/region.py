@@ -36,10 +36,22 @@ class Region:
     centre: Pose  # the trial's start: the believed socket pose, at the start height
     half_xy: float  # m, per axis
     half_yaw: float  # rad, about world z
+    slack_xy: float = SLACK_XY  # how far past half_xy the measured pose may be before `check` stops the trial
+    slack_yaw: float = SLACK_YAW
+    name: str = "the localization region"  # what a trial stopped by `check` left, in its error
 
     @classmethod
     def for_trial(cls, start: Pose, b_xy: float, b_theta: float) -> Region:
         return cls(start, b_xy + MARGIN_XY, b_theta + MARGIN_YAW)
+
+    @classmethod
+    def runaway(cls, start: Pose, spec) -> Region | None:
+        """The task's `execution.runaway_stop` about `start` (None when off): checked, never clipped to."""
+        stop, ev = spec.execution.runaway_stop, spec.evaluation
+        if stop is None:
+            return None
+        return cls(start, ev.b_xy + stop.beyond_xy, ev.b_theta + (ev.grasp_yaw or 0.0) + stop.beyond_yaw, 0.0, 0.0,
+                   "the localization region and the runaway stop's margin")
 
     def _offsets(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
         dp = pose.position - self.centre.position
@@ -58,6 +70,6 @@ class Region:
         dp, dtheta = self._offsets(pose)
         out_xy = float(np.max(np.abs(dp[:2]))) - self.half_xy
         out_yaw = abs(float(dtheta[2])) - self.half_yaw
-        if out_xy > SLACK_XY or out_yaw > SLACK_YAW:
-            raise LeftRegion(f"the plug left the localization region by {max(out_xy, 0) * 1e3:.1f} mm "
+        if out_xy > self.slack_xy or out_yaw > self.slack_yaw:
+            raise LeftRegion(f"the plug left {self.name} by {max(out_xy, 0) * 1e3:.1f} mm "
                              f"and {np.degrees(max(out_yaw, 0)):.1f} deg")

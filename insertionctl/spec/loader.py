@@ -326,6 +326,10 @@ def _obstacles(doc) -> task.Obstacles | None:
                           tuple(_rgba(c) for c in doc.colors))
 
 
+def _runaway_stop(doc) -> task.RunawayStop | None:
+    return None if doc is None else task.RunawayStop(mm(doc.beyond_mm), deg(doc.beyond_deg))
+
+
 def _board_motion(doc) -> task.BoardMotion | None:
     if doc is None:
         return None
@@ -718,7 +722,7 @@ def _build(doc: TaskDocument, source: str) -> task.TaskSpec:
                                  None if e.engaged_depth_mm is None else mm(e.engaged_depth_mm),
                                  None if e.contact_step_mm is None else mm(e.contact_step_mm), e.contact_force_n,
                                  e.unload_every, _tilt_limit(e, c), e.engaged_from,
-                                 None if e.face_search_mm is None else mm(e.face_search_mm)),
+                                 None if e.face_search_mm is None else mm(e.face_search_mm), _runaway_stop(e.runaway_stop)),
         evaluation=task.Evaluation(v.trials, mm(v.b_xy_mm), deg(v.b_theta_deg), mm(v.b_z_mm), mm(v.success_tolerance_mm), v.timeout_s,
                                    v.grasp, _lighting(v.lighting), _obstacles(v.obstacles),
                                    None if v.grasp_yaw_deg is None else deg(v.grasp_yaw_deg), _board_motion(v.board_motion)),

@@ -347,6 +347,15 @@ class BoardMotionDoc(_Doc):
                                                                                 "and out.")
 
 
+class RunawayStopDoc(_Doc):
+    """Where a trial stops as a failure: the TCP this far beyond the region the localization
+    error allows (evaluation.b_xy_mm and b_theta_deg about the start, and the evaluation's
+    grasp_yaw_deg), as a real cell's safety limits would stop a loop that runs away."""
+
+    beyond_mm: NonNegativeLength = Field(5.0, description="Past b_xy_mm, in world x and in y (mm).")
+    beyond_deg: NonNegativeAngle = Field(15.0, description="Past b_theta_deg plus grasp_yaw_deg, about world z (deg).")
+
+
 class ObstaclesDoc(_Doc):
     """Distractor boxes on the board around the socket, drawn afresh per trial (or per
     collection iteration): count, size and place, kept clear of the socket."""
@@ -434,6 +443,12 @@ class ExecutionDoc(_Doc):
                           "spiral around where it stalled, out to this radius, its turns at most twice the clearance "
                           "apart; where it drops it is held there, and where the spiral ends the network steps again "
                           "(docs/decisions/0031-face-search.md). null: the network alone (mm).")
+    runaway_stop: RunawayStopDoc | None = Field(
+        default_factory=RunawayStopDoc,
+        description="A residual policy's trial stops as a failure once the TCP is runaway_stop.beyond_mm or "
+                    "beyond_deg past the region the localization error allows; it only stops, it never clips a "
+                    "correction (docs/decisions/0033-runaway-stop.md). null: a trial runs to its timeout wherever "
+                    "the corrections take it, as Algorithm 2 is written.")
     turn_rate_deg_s: Rate = Field(30.0, description="Multi-step: speed of a rotate step's commanded turn about the key axis (deg/s).")
     similarity: Literal["ncc", "features"] = Field(
         "ncc", description="Multi-step: how the current image pair is compared with the step's goal pair: `ncc`, normalised "

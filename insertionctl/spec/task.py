@@ -240,6 +240,15 @@ class Collection:
 
 
 @dataclass(frozen=True)
+class RunawayStop:
+    """A residual policy's trial stops as a failure once its TCP is this far beyond the region
+    the localization error (and the evaluation's grasp yaw) allows."""
+
+    beyond_xy: float = 0.005  # m, per axis, past b_xy
+    beyond_yaw: float = 0.2617993877991494  # rad past b_theta and the grasp yaw, 15 deg
+
+
+@dataclass(frozen=True)
 class Execution:
     """Algorithm 2 parameters (residual policy)."""
 
@@ -259,6 +268,7 @@ class Execution:
     tilt_limit: float | None = 0.0  # residual steps command at most this tilt from the start's (rad); None: any
     engaged_from: Literal["face", "posts"] = "posts"  # engaged_depth counts from the face, or below the deepest post top
     face_search: float | None = None  # a stalled press searches a spiral out to this radius (m); None: off
+    runaway_stop: RunawayStop | None = RunawayStop()  # None: a trial runs to its timeout wherever it goes
 
 
 @dataclass(frozen=True)
