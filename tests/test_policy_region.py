@@ -84,7 +84,7 @@ def test_a_runaway_corrector_is_held_to_the_region_in_closed_loop(bounded, stop)
         # it stops at the first step measured past the margin (here sideways), long before 45 deg
         moved = abs(end.position[0] - policy_start(spec, trial).position[0])
         assert ev.b_xy + ex.runaway_stop.beyond_xy < moved <= ev.b_xy + ex.runaway_stop.beyond_xy + 0.0025
-        assert turned < ev.b_theta + ex.runaway_stop.beyond_yaw
+        assert turned < math.radians(45.0)
     else:
         assert turned > math.radians(45.0)
 

@@ -1,7 +1,7 @@
 """The runaway stop (`execution.runaway_stop`, on by default): a residual policy's trial stops as
 a failure once its TCP is past the region the localization error allows, by the stop's margin;
-it never clips a correction, widens with the evaluation's grasp yaw, and in the simulator ends a
-runaway early while the oracle inserts as before."""
+it never clips a correction; its turn limit, off by default, widens with the evaluation's grasp
+yaw; and in the simulator it ends a runaway early while the oracle inserts as before."""
 
 import dataclasses
 import math
@@ -12,11 +12,12 @@ import pytest
 
 from insertionctl.policy.base import ResidualPolicy
 from insertionctl.policy.region import LeftRegion
-from insertionctl.pose import Pose, rotation_from_rotvec
+from insertionctl.pose import Pose
 from insertionctl.robot.interface import Observation, Wrench
 from insertionctl.spec import load_task, resolve_task
 from insertionctl.spec.errors import SpecError
 from insertionctl.spec.fingerprint import spec_dict, spec_hash
+from insertionctl.spec.task import RunawayStop
 
 SPEC = load_task(resolve_task("usb"))
 START = Pose(np.r_[0.45, 0.0, 0.33], np.diag([1.0, -1.0, -1.0]))
@@ -48,7 +49,7 @@ def with_stop(spec, stop=dataclasses.MISSING, grasp_yaw=None):
 
 def test_on_by_default_a_sideways_runaway_stops_past_the_margin_and_is_never_clipped():
     stop = SPEC.execution.runaway_stop
-    assert stop is not None and stop.beyond_xy == pytest.approx(0.005) and stop.beyond_yaw == pytest.approx(math.radians(15))
+    assert stop is not None and stop.beyond_xy == pytest.approx(0.005) and stop.beyond_yaw is None
     points, err = follow(np.r_[0.001, 0.0, 0.0, 0.0, 0.0, 0.0])
     assert err is not None and "left the localization region and the runaway stop's margin" in str(err)
     offsets = [p.position[0] - START.position[0] for p in points]
@@ -57,13 +58,16 @@ def test_on_by_default_a_sideways_runaway_stops_past_the_margin_and_is_never_cli
     assert offsets[-1] > limit and offsets[-2] <= limit + 1e-9  # it stops at the first pose past it
 
 
-def test_null_lets_a_runaway_run_and_a_turn_stops_past_b_theta_plus_the_grasp_yaw():
+def test_null_lets_a_runaway_run_and_a_turn_is_checked_only_when_asked():
     _, err = follow(np.r_[0.001, 0.0, 0.0, 0.0, 0.0, 0.0], with_stop(SPEC, None))
     assert err is None
     turn = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, math.radians(3.0)]
-    points, err = follow(turn)
+    _, err = follow(turn)  # the default leaves the turn alone: a round plug's yaw wanders
+    assert err is None
+    checked = RunawayStop(beyond_xy=0.005, beyond_yaw=math.radians(15))
+    points, err = follow(turn, with_stop(SPEC, checked))
     assert err is not None and len(points) == 7  # 20 deg of turn allowed (5 + 15): stopped measured at 21
-    points, err = follow(turn, with_stop(SPEC, grasp_yaw=math.radians(45)))
+    points, err = follow(turn, with_stop(SPEC, checked, grasp_yaw=math.radians(45)))
     assert err is not None and len(points) == 22  # a turned grasp widens it by its 45 deg: 65, stopped at 66
 
 
@@ -77,8 +81,7 @@ def test_in_the_yaml_it_reads_in_mm_and_deg_and_null_is_off(tmp_path):
     (tmp_path / "usb.yaml").write_text(base + "\nexecution:\n  runaway_stop: null\n")
     off = load(tmp_path / "usb.yaml")
     assert off.execution.runaway_stop is None and spec_hash(off) != spec_hash(SPEC)
-    assert spec_dict(SPEC)["execution"]["runaway_stop"] == {"beyond_xy": pytest.approx(0.005),
-                                                            "beyond_yaw": pytest.approx(math.radians(15))}
+    assert spec_dict(SPEC)["execution"]["runaway_stop"] == {"beyond_xy": pytest.approx(0.005), "beyond_yaw": None}
     (tmp_path / "usb.yaml").write_text(base + "\nexecution:\n  runaway_stop: {beyond_mm: -1}\n")
     with pytest.raises(SpecError) as e:
         load(tmp_path / "usb.yaml")

@@ -50,7 +50,8 @@ class Region:
         stop, ev = spec.execution.runaway_stop, spec.evaluation
         if stop is None:
             return None
-        return cls(start, ev.b_xy + stop.beyond_xy, ev.b_theta + (ev.grasp_yaw or 0.0) + stop.beyond_yaw, 0.0, 0.0,
+        half_yaw = np.inf if stop.beyond_yaw is None else ev.b_theta + (ev.grasp_yaw or 0.0) + stop.beyond_yaw
+        return cls(start, ev.b_xy + stop.beyond_xy, half_yaw, 0.0, 0.0,
                    "the localization region and the runaway stop's margin")
 
     def _offsets(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:

@@ -327,7 +327,7 @@ def _obstacles(doc) -> task.Obstacles | None:
 
 
 def _runaway_stop(doc) -> task.RunawayStop | None:
-    return None if doc is None else task.RunawayStop(mm(doc.beyond_mm), deg(doc.beyond_deg))
+    return None if doc is None else task.RunawayStop(mm(doc.beyond_mm), None if doc.beyond_deg is None else deg(doc.beyond_deg))
 
 
 def _board_motion(doc) -> task.BoardMotion | None:

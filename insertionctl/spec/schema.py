@@ -353,7 +353,9 @@ class RunawayStopDoc(_Doc):
     grasp_yaw_deg), as a real cell's safety limits would stop a loop that runs away."""
 
     beyond_mm: NonNegativeLength = Field(5.0, description="Past b_xy_mm, in world x and in y (mm).")
-    beyond_deg: NonNegativeAngle = Field(15.0, description="Past b_theta_deg plus grasp_yaw_deg, about world z (deg).")
+    beyond_deg: NonNegativeAngle | None = Field(
+        None, description="Past b_theta_deg plus grasp_yaw_deg, about world z (deg). null: the turn is not checked; a "
+                          "round plug's turn is invisible to the cameras and free in its hole, so it wanders.")
 
 
 class ObstaclesDoc(_Doc):

@@ -245,7 +245,7 @@ class RunawayStop:
     the localization error (and the evaluation's grasp yaw) allows."""
 
     beyond_xy: float = 0.005  # m, per axis, past b_xy
-    beyond_yaw: float = 0.2617993877991494  # rad past b_theta and the grasp yaw, 15 deg
+    beyond_yaw: float | None = None  # rad past b_theta and the grasp yaw; None: the turn is not checked
 
 
 @dataclass(frozen=True)
