@@ -75,7 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for folder in args.folders:
         trials = trials_of(folder)
-        failed = [abs(t["yaw_error_deg"]) for t in trials if not t["success"] and t.get("yaw_error_deg") is not None]
+        # a trial stopped by a simulator error has no end pose (NaN)
+        failed = [abs(t["yaw_error_deg"]) for t in trials if not t["success"] and t.get("yaw_error_deg") is not None
+                  and math.isfinite(t["yaw_error_deg"])]
         cells = [f"{s}/{n}" if n else "-" for s, n in binned(trials, nominal, edges)]
         total = f"{sum(bool(t['success']) for t in trials)}/{len(trials)}"
         rows.append([_label(folder), *cells, total, f"{np.median(failed):.1f}" if failed else "-"])

@@ -108,4 +108,6 @@ def test_in_the_simulator_a_runaway_ends_early_as_left_region_and_the_oracle_sti
         inserted = run_trials(cell, oracle, 2, 0, None)
     assert all(not r["success"] and r["error"].startswith("LeftRegion") for r in ran)
     assert all(r["time_s"] < 2.0 < spec.evaluation.timeout for r in ran)  # stopped, not timed out
+    # where it stopped is recorded: the cell is intact after a stop for leaving the region
+    assert all(r["lateral_error_mm"] > 5.0 and math.isfinite(r["yaw_error_deg"]) for r in ran)
     assert all(r["success"] and not r.get("error") for r in inserted)

@@ -143,11 +143,27 @@ def run_trial(cell: Cell, policy, trial: int, seed: int, grip: Grip, recorder=No
                      cell.grip_drift() * 1e3, finished, _grip_tuple(grip_of(cell)),
                      yaw_error_deg=math.degrees(cell.yaw_error()), start_grip=_grip_tuple(grip), board_move=scene.record())
     except RobotError as exc:  # a simulation blow-up, a real cell's stop, or leaving the region
+        height, lateral, turned = stopped_where(cell, exc)
         return Trial(trial, policy.name, False, cell.time - start_time, steps, float(max(forces, default=0.0)), 0.0, 0.0,
-                     float("nan"), float("nan"), tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),
-                     False, _grip_tuple(grip), f"{type(exc).__name__}: {exc}", start_grip=_grip_tuple(grip))
+                     height, lateral, tuple(float(v) * 1e3 for v in offset), math.degrees(yaw), float("nan"),
+                     False, _grip_tuple(grip), f"{type(exc).__name__}: {exc}", yaw_error_deg=turned,
+                     start_grip=_grip_tuple(grip))
     finally:
         clear_trial_variations(cell)
+
+
+def stopped_where(cell: Cell, exc: RobotError) -> tuple[float, float, float]:
+    """Where a trial stopped by `exc` left the plug: height above inserted and distance off the
+    hole's axis (mm), and its turn from inserted (deg). Only a stop for leaving the region leaves
+    a cell that can say (not a simulation blow-up, nor a real cell's stop); NaN otherwise."""
+    from insertionctl.policy.region import LeftRegion
+
+    if not isinstance(exc, LeftRegion):
+        return float("nan"), float("nan"), float("nan")
+    try:
+        return cell.insertion_error() * 1e3, cell.lateral_error() * 1e3, math.degrees(cell.yaw_error())
+    except RobotError:
+        return float("nan"), float("nan"), float("nan")
 
 
 def place_trial_obstacles(cell: Cell, seed: int, trial: int) -> None:
