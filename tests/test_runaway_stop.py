@@ -1,7 +1,8 @@
 """The runaway stop (`execution.runaway_stop`, on by default): a residual policy's trial stops as
 a failure once its TCP is past the region the localization error allows, by the stop's margin;
-it never clips a correction; its turn limit, off by default, widens with the evaluation's grasp
-yaw; and in the simulator it ends a runaway early while the oracle inserts as before."""
+it never clips a correction; its turn limit widens with the evaluation's grasp yaw and is left
+out where a round plug turns freely; and in the simulator it ends a runaway early while the
+oracle inserts as before."""
 
 import dataclasses
 import math
@@ -49,7 +50,7 @@ def with_stop(spec, stop=dataclasses.MISSING, grasp_yaw=None):
 
 def test_on_by_default_a_sideways_runaway_stops_past_the_margin_and_is_never_clipped():
     stop = SPEC.execution.runaway_stop
-    assert stop is not None and stop.beyond_xy == pytest.approx(0.005) and stop.beyond_yaw is None
+    assert stop is not None and stop.beyond_xy == pytest.approx(0.005) and stop.beyond_yaw == pytest.approx(math.radians(15))
     points, err = follow(np.r_[0.001, 0.0, 0.0, 0.0, 0.0, 0.0])
     assert err is not None and "left the localization region and the runaway stop's margin" in str(err)
     offsets = [p.position[0] - START.position[0] for p in points]
@@ -58,17 +59,33 @@ def test_on_by_default_a_sideways_runaway_stops_past_the_margin_and_is_never_cli
     assert offsets[-1] > limit and offsets[-2] <= limit + 1e-9  # it stops at the first pose past it
 
 
-def test_null_lets_a_runaway_run_and_a_turn_is_checked_only_when_asked():
+def test_null_lets_a_runaway_run_and_a_turn_stops_past_b_theta_plus_the_grasp_yaw():
     _, err = follow(np.r_[0.001, 0.0, 0.0, 0.0, 0.0, 0.0], with_stop(SPEC, None))
     assert err is None
     turn = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, math.radians(3.0)]
-    _, err = follow(turn)  # the default leaves the turn alone: a round plug's yaw wanders
-    assert err is None
-    checked = RunawayStop(beyond_xy=0.005, beyond_yaw=math.radians(15))
-    points, err = follow(turn, with_stop(SPEC, checked))
+    points, err = follow(turn)
     assert err is not None and len(points) == 7  # 20 deg of turn allowed (5 + 15): stopped measured at 21
-    points, err = follow(turn, with_stop(SPEC, checked, grasp_yaw=math.radians(45)))
+    points, err = follow(turn, with_stop(SPEC, grasp_yaw=math.radians(45)))
     assert err is not None and len(points) == 22  # a turned grasp widens it by its 45 deg: 65, stopped at 66
+    _, err = follow(turn, with_stop(SPEC, RunawayStop(beyond_xy=0.005, beyond_yaw=None)))
+    assert err is None
+
+
+@pytest.mark.parametrize("task, free", [("dc12v", True), ("aux", True), ("round_peg", True), ("usb", False),
+                                        ("key", False), ("lock_3step", False)])
+def test_the_turn_is_left_alone_only_where_a_round_plug_turns_freely(task, free):
+    spec = load_task(resolve_task(task))
+    assert spec.socket.turn_is_free() is free
+    turn = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, math.radians(3.0)]
+    _, err = follow(turn, spec, steps=30)
+    assert (err is None) is free
+
+
+def test_a_round_hole_with_a_post_off_its_axis_holds_the_turn():
+    spec = load_task(resolve_task("dc12v"))
+    hole = spec.socket.holes[0]
+    moved = dataclasses.replace(hole, posts=(dataclasses.replace(hole.posts[0], offset=(0.001, 0.0)),))
+    assert not dataclasses.replace(spec.socket, holes=(moved,)).turn_is_free()
 
 
 def test_in_the_yaml_it_reads_in_mm_and_deg_and_null_is_off(tmp_path):
@@ -81,7 +98,8 @@ def test_in_the_yaml_it_reads_in_mm_and_deg_and_null_is_off(tmp_path):
     (tmp_path / "usb.yaml").write_text(base + "\nexecution:\n  runaway_stop: null\n")
     off = load(tmp_path / "usb.yaml")
     assert off.execution.runaway_stop is None and spec_hash(off) != spec_hash(SPEC)
-    assert spec_dict(SPEC)["execution"]["runaway_stop"] == {"beyond_xy": pytest.approx(0.005), "beyond_yaw": None}
+    assert spec_dict(SPEC)["execution"]["runaway_stop"] == {"beyond_xy": pytest.approx(0.005),
+                                                            "beyond_yaw": pytest.approx(math.radians(15))}
     (tmp_path / "usb.yaml").write_text(base + "\nexecution:\n  runaway_stop: {beyond_mm: -1}\n")
     with pytest.raises(SpecError) as e:
         load(tmp_path / "usb.yaml")

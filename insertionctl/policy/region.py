@@ -50,7 +50,8 @@ class Region:
         stop, ev = spec.execution.runaway_stop, spec.evaluation
         if stop is None:
             return None
-        half_yaw = np.inf if stop.beyond_yaw is None else ev.b_theta + (ev.grasp_yaw or 0.0) + stop.beyond_yaw
+        free = stop.beyond_yaw is None or spec.socket.turn_is_free()
+        half_yaw = np.inf if free else ev.b_theta + (ev.grasp_yaw or 0.0) + stop.beyond_yaw
         return cls(start, ev.b_xy + stop.beyond_xy, half_yaw, 0.0, 0.0,
                    "the localization region and the runaway stop's margin")
 

@@ -354,8 +354,9 @@ class RunawayStopDoc(_Doc):
 
     beyond_mm: NonNegativeLength = Field(5.0, description="Past b_xy_mm, in world x and in y (mm).")
     beyond_deg: NonNegativeAngle | None = Field(
-        None, description="Past b_theta_deg plus grasp_yaw_deg, about world z (deg). null: the turn is not checked; a "
-                          "round plug's turn is invisible to the cameras and free in its hole, so it wanders.")
+        15.0, description="Past b_theta_deg plus grasp_yaw_deg, about world z (deg). Not checked where the socket is "
+                          "one round hole on its axis (posts round and on the axis too): a round plug's turn there is "
+                          "free and invisible to the cameras, so it wanders. null: never checked.")
 
 
 class ObstaclesDoc(_Doc):

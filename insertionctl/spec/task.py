@@ -108,6 +108,18 @@ class Socket:
     lock: Lock | None = None
     chamfer: float = 0.0  # 45-degree entry bevel on every hole's top edge, this wide and deep (m)
 
+    def turn_is_free(self) -> bool:
+        """Whether a plug may turn freely in it: one round hole on the socket's axis, no lobes, its
+        posts round and on the axis too, no lock. A turn there is neither held nor seen."""
+        def centred_circle(profile, offset) -> bool:
+            return profile.kind == "circle" and max(abs(offset[0]), abs(offset[1])) < 1e-9
+
+        if self.lock is not None or len(self.holes) != 1:
+            return False
+        hole = self.holes[0]
+        return centred_circle(hole.profile, hole.offset) and not hole.lobes and \
+            all(centred_circle(p.profile, p.offset) for p in hole.posts)
+
     @property
     def post_top_depth(self) -> float:
         """Depth of the deepest post top below the top face (m), 0 without posts: the last edge a
@@ -245,7 +257,7 @@ class RunawayStop:
     the localization error (and the evaluation's grasp yaw) allows."""
 
     beyond_xy: float = 0.005  # m, per axis, past b_xy
-    beyond_yaw: float | None = None  # rad past b_theta and the grasp yaw; None: the turn is not checked
+    beyond_yaw: float | None = 0.2617993877991494  # rad past b_theta and the grasp yaw, 15 deg; None: never
 
 
 @dataclass(frozen=True)
