@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from insertionctl.files import dumps_json
+from insertionctl.policy.region import LeftRegion
 from insertionctl.pose import Pose, rotation_from_rotvec
 from insertionctl.robot.exceptions import RobotError
 from insertionctl.robot.interface import Cell
@@ -156,8 +157,6 @@ def stopped_where(cell: Cell, exc: RobotError) -> tuple[float, float, float]:
     """Where a trial stopped by `exc` left the plug: height above inserted and distance off the
     hole's axis (mm), and its turn from inserted (deg). Only a stop for leaving the region leaves
     a cell that can say (not a simulation blow-up, nor a real cell's stop); NaN otherwise."""
-    from insertionctl.policy.region import LeftRegion
-
     if not isinstance(exc, LeftRegion):
         return float("nan"), float("nan"), float("nan")
     try:
