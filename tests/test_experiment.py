@@ -41,8 +41,8 @@ def test_the_sample_efficiency_sweep_edits_the_default_recipe_and_nothing_else()
     base = load_recipe(resolve_recipe("default"))
     exp = load_experiment(resolve_experiment("sample_efficiency"))
     ac = [a for a in exp.arms if a.task == "ac_2pin"]
-    assert [a.value for a in ac] == [10, 15, 20, 25, 30, 50, 100, 200]
-    assert [a.recipe.collect.iterations for a in ac] == [10, 15, 20, 25, 30, 50, 100, 200]
+    assert [a.value for a in ac] == [1, 2, 3, 5, 10, 15, 20, 25, 30, 50, 100, 200]
+    assert [a.recipe.collect.iterations for a in ac] == [1, 2, 3, 5, 10, 15, 20, 25, 30, 50, 100, 200]
     for a in ac:
         assert a.folder == Path("runs/experiments/sample_efficiency") / f"iterations-{a.value}"
         assert a.recipe.train == base.train  # the default network and schedule, so the arms compare the data alone
@@ -108,8 +108,8 @@ def test_the_cli_refuses_a_task_arm_or_value_the_experiment_does_not_have(tmp_pa
     assert chosen.exit_code == 0 and chosen.output.count("plan: ") == 1 and "robustness:grasp_data" in chosen.output
     result = runner.invoke(app, ["experiment", "sample_efficiency", "--values", "20,35", "--dry-run"])
     assert result.exit_code == 2
-    assert "--values: '35' is not a value of experiment sample_efficiency's collect.iterations (10, 15, 20, 25, 30, " \
-        "50, 100, 200)" in result.output
+    assert "--values: '35' is not a value of experiment sample_efficiency's collect.iterations (1, 2, 3, 5, 10, 15, " \
+        "20, 25, 30, 50, 100, 200)" in result.output
     result = runner.invoke(app, ["experiment", "robustness", "--values", "20", "--dry-run"])
     assert result.exit_code == 2 and "--values: experiment robustness sweeps no field" in result.output
     chosen = runner.invoke(app, ["experiment", "contrastive", "--task", "usb", "--values", "20.0", "--dry-run"])

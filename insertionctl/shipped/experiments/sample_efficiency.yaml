@@ -2,7 +2,7 @@
 # `insertionctl experiment sample_efficiency` (results: docs/results/sample_efficiency.md).
 name: sample_efficiency
 description: >
-  Sample efficiency. The default recipe trained on 10 to 200 labeled collection iterations
+  Sample efficiency. The default recipe trained on 1 to 200 labeled collection iterations
   (Algorithm 1), without unlabeled samples, then 50 fresh-grasp Delta trials per size: on
   ac_2pin, as the paper, and on the tight usb.
 paper: >
@@ -17,7 +17,7 @@ edits:
   eval: {policies: [delta], trials: 50, record: 1}
 sweep:
   field: collect.iterations
-  values: [10, 15, 20, 25, 30, 50, 100, 200]
+  values: [1, 2, 3, 5, 10, 15, 20, 25, 30, 50, 100, 200]
   label: labeled collection iterations
 small:
   values: [10, 20]
