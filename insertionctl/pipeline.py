@@ -165,6 +165,10 @@ def plan(spec: TaskSpec, recipe: Recipe, run_dir: Path, force: set[str] = frozen
         settings = {"policy": policy, "trials": recipe.eval.trials, "seed": recipe.eval.seed, "record": recipe.eval.record}
         if recipe.eval.bounded and needs:  # only when on, so that stage keys from before the option stay valid
             settings["bounded"] = True
+        if policy == "spiral":
+            from insertionctl.policy.baselines import SPIRAL_LAW
+
+            settings["law"] = SPIRAL_LAW
         for k, off in (("grasp", None), ("regrasp", False), ("insert_only", False)):  # likewise
             if getattr(recipe.eval, k) != off:
                 settings[k] = getattr(recipe.eval, k)

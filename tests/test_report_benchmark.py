@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from insertionctl.cli import app
 from insertionctl.evaluate import benchmark
+from insertionctl.evaluate.benchmark import read_validation
 from insertionctl.evaluate.report import find_summaries, write_summary
 from insertionctl.files import write_json
 from insertionctl.learn.recipe import load_recipe, resolve_recipe
@@ -363,3 +364,15 @@ def test_a_baseline_copied_from_another_seed_costs_nothing_in_the_stage_times(tm
     usb1 = next(line for line in prov.splitlines() if line.startswith("| usb | 1 |"))
     assert [c.strip() for c in usb1.strip("|").split("|")][-2:] == ["copied", "copied"]
     assert f"sum to {60 * 8 / 3600:.1f} h" in prov  # collect, train, delta at both seeds; each baseline once
+
+
+def test_a_network_that_held_nothing_out_reports_no_held_out_errors(tmp_path):
+    """Too few labeled iterations to hold one out (val_fraction 0.1 of 1-5 iterations rounds to
+    none): the trainer's validation.json names only its step, and the report shows no errors
+    for it rather than refusing the whole folder."""
+    root = make_benchmark(tmp_path / "bench")
+    (root / "usb" / "seed0" / "train" / "validation.json").write_text('{"step": 600}')
+    assert read_validation(root / "usb" / "seed0") is None
+    result = runner.invoke(app, ["report", str(root), "--out", str(tmp_path / "rep")])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "rep" / "report.md").is_file()

@@ -111,8 +111,9 @@ def _unique(runs: list[Run]) -> None:
 
 
 def read_validation(folder: Path) -> dict | None:
-    """TASK[/seedS]/train/validation.json, None where the run has none (no training yet, or
-    a run of baselines only); `files.BadInput` for one that is not a validation report."""
+    """TASK[/seedS]/train/validation.json, None where the run has none (no training yet, a
+    run of baselines only, or nothing held out); `files.BadInput` for one that is not a
+    validation report."""
     f = RunLayout(folder).train / "validation.json"
     if not f.is_file():
         return None
@@ -120,6 +121,8 @@ def read_validation(folder: Path) -> dict | None:
         d = json.loads(f.read_text())
     except ValueError as exc:
         raise BadInput(f"{f}: not a validation report ({' '.join(str(exc).split())})") from None
+    if isinstance(d, dict) and set(d) <= {"step"}:
+        return None  # a network trained on too few iterations to hold one out has no held-out errors
     if not isinstance(d, dict) or not isinstance(d.get("delta"), dict):
         raise BadInput(f"{f}: not a validation report (no delta)")
     return d

@@ -78,11 +78,9 @@ class ResidualPolicy:
         self.region: Region | None = None
 
     def start(self, cell, target: Pose) -> None:
-        # the table height is prior knowledge: never command more than z_final below z0, so
-        # the last step presses with K * z_final instead of driving the pins into the floor
         ex = cell.spec.execution
         z0 = cell.final_pose.position[2]
-        self.z_floor = z0 - ex.z_final
+        self.z_floor = z_floor(cell)
         # z0 (the same prior as the floor) plus the depth is the socket's top face; a post's
         # top below it is where the plug's bore still has to find its way
         below = cell.spec.socket.post_top_depth if ex.engaged_from == "posts" else 0.0
@@ -103,12 +101,8 @@ class ResidualPolicy:
             delta = np.zeros(6)
         else:
             delta = np.array(self.corrector(obs), dtype=float)
-        # z is controlled independently of the network: lowered by R / Delta_Z per step, and
-        # by at most 60% of what is left above the floor, so the pins settle on the hole's
-        # bottom instead of hitting it at full speed, whose force spike would swamp the
-        # contact-force comparison
-        left = obs.pose.position[2] - self.z_floor
-        delta[2] = -min(self.lowering_step, max(0.0, 0.6 * left))
+        # z is controlled independently of the network: lowered by R / Delta_Z per step
+        delta[2] = -floored_step(obs.pose.position[2], self.z_floor, self.lowering_step)
         ex = cell.spec.execution
         pressed = float(np.linalg.norm(obs.wrench.force)) > ex.contact_force
         searching = None
@@ -132,6 +126,20 @@ class ResidualPolicy:
             self.region.check(obs.pose)
             point = self.region.clip(point)
         return point
+
+
+def z_floor(cell) -> float:
+    """The lowest TCP height a step may command: z_final below z0. The table height is prior
+    knowledge, so the last step presses with K * z_final instead of driving the pins into the
+    hole's bottom."""
+    return float(cell.final_pose.position[2] - cell.spec.execution.z_final)
+
+
+def floored_step(z: float, floor: float, step: float) -> float:
+    """How far a step lowers from height `z`: `step`, and at most 60% of what is left above
+    `floor`, so the pins settle on the hole's bottom instead of striking it at full speed,
+    whose blow would swamp the contact-force comparison."""
+    return min(step, max(0.0, 0.6 * (z - floor)))
 
 
 def tilt_limited(rotation: np.ndarray, reference: np.ndarray, limit: float) -> np.ndarray:

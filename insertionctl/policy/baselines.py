@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from insertionctl.correction import correction
-from insertionctl.policy.base import ResidualPolicy
+from insertionctl.policy.base import ResidualPolicy, floored_step, z_floor
 from insertionctl.policy.oracle import oracle_target
 from insertionctl.pose import Pose
 from insertionctl.robot.interface import Observation
@@ -24,10 +24,17 @@ def straight_policy(lowering_step: float) -> ResidualPolicy:
     return ResidualPolicy("straight", lambda obs: np.zeros(6), lowering_step, needs_images=False)
 
 
+# What of the spiral's law its evaluations are keyed on (pipeline.plan): a change that changes
+# its trials changes this, so that cached and recorded spiral rows go stale
+SPIRAL_LAW = {"insert": "floored"}
+
+
 class SpiralPolicy:
     """The classical industrial search: descend at T until the plug touches the board, then
     press lightly and move along an Archimedean spiral until the plug drops into the hole, then
-    push straight down. It cannot correct a rotation about the tool axis.
+    push straight down. It cannot correct a rotation about the tool axis. Its descents follow
+    the learned policies' lowering law, floor included, so that its contact force is not a
+    blow on the hole's bottom they never strike.
     """
 
     name = "spiral"
@@ -45,6 +52,7 @@ class SpiralPolicy:
 
     def start(self, cell, target: Pose) -> None:
         self.target = target
+        self.z_floor = z_floor(cell)
         self.contact_z = None
         self.s = 0.0  # arc length travelled on the spiral
         self.inserting = False
@@ -61,10 +69,13 @@ class SpiralPolicy:
             if abs(obs.wrench.force[2]) > self.contact_force:
                 self.contact_z = p[2]
             else:
-                return Pose(np.r_[self.target.position[:2], p[2] - self.lowering_step], self.target.rotation)
+                return Pose(np.r_[self.target.position[:2], p[2] - self._lowered(p[2])], self.target.rotation)
         if self.inserting or p[2] < self.contact_z - self.drop:
             self.inserting = True
-            return Pose(np.r_[p[:2], p[2] - self.lowering_step], self.target.rotation)
+            return Pose(np.r_[p[:2], p[2] - self._lowered(p[2])], self.target.rotation)
         self.s += self.speed * self.period
         xy = self.target.position[:2] + self._spiral_offset()[:2]
         return Pose(np.r_[xy, self.contact_z - self.press_depth], self.target.rotation)
+
+    def _lowered(self, z: float) -> float:
+        return floored_step(z, self.z_floor, self.lowering_step)
