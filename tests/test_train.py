@@ -82,6 +82,29 @@ def test_axis_weights_scale_each_axis_of_the_regression_losses(dataset, tmp_path
     assert only_x.fingerprint != tr.fingerprint
 
 
+def test_a_late_contrastive_term_is_off_then_rises_to_its_weight(dataset, tmp_path):
+    """train.contrastive_from: no contrastive loss (nor its cost) before that share of the
+    steps, then a weight that rises linearly to the full one; at 0 the network and its
+    fingerprint are the default's."""
+    (tmp_path / "r.yaml").write_text("name: r\ntrain: {contrastive_from: 0.5, loss_weights: {contrastive: 0.2}}\n")
+    assert load_recipe(tmp_path / "r.yaml").train.contrastive_from == 0.5
+    from insertionctl.learn.recipe import LossWeights
+
+    late = Trainer(_recipe(steps=8, contrastive_from=0.5, loss_weights=LossWeights(contrastive=0.2)), [dataset],
+                   tmp_path / "late")
+    weights = []
+    for _ in range(8):
+        weights.append(late.contrastive_weight())
+        row = late.train_step()
+        assert ("contrastive" in row) == (weights[-1] > 0)
+    assert weights == pytest.approx([0, 0, 0, 0, 0.05, 0.1, 0.15, 0.2])
+    full = Trainer(_recipe(steps=8, loss_weights=LossWeights(contrastive=0.2)), [dataset], tmp_path / "full")
+    assert full.contrastive_weight() == 0.2 and full.fingerprint != late.fingerprint
+    at_zero = Trainer(_recipe(steps=8, contrastive_from=0.0, loss_weights=LossWeights(contrastive=0.2)), [dataset],
+                      tmp_path / "zero")
+    assert at_zero.fingerprint == full.fingerprint
+
+
 def test_recipe_augment_switches_reach_the_augmentations(dataset, tmp_path):
     off = Trainer(_recipe(augment_contrastive_rotation_deg=0.0), [dataset], tmp_path / "off")
     assert off.reg_aug.erase_prob == off.reg_aug.random_conv_prob == off.con_aug.erase_prob == 0.0

@@ -80,6 +80,9 @@ class TrainDoc(_Doc):
     eval_every: int = Field(100, ge=1, description="Validate and checkpoint every this many steps.")
     goal_pair_fraction: float = Field(0.3, ge=0, le=1, description="Share of relation pairs whose second member is the goal (final-state) observation.")
     momentum: float = Field(0.999, ge=0, le=1, description="Polyak momentum m of the contrastive key encoder.")
+    contrastive_from: float = Field(0.0, ge=0, lt=1, description="Share of the steps trained without the contrastive "
+                                    "term; from there its weight rises linearly to loss_weights.contrastive at "
+                                    "the last step (0: the full weight throughout).")
     loss_weights: LossWeightsDoc = Field(default_factory=LossWeightsDoc)
     axis_weights: AxisWeightsDoc = Field(default_factory=AxisWeightsDoc,
                                          description="Weight of each label axis in the Delta and Relation losses.")
@@ -193,6 +196,7 @@ class TrainSettings:
     threads: int = 0
     zoom: float = 1.0
     calibrate: bool = False
+    contrastive_from: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -224,12 +228,14 @@ class Recipe:
 
 
 def drop_options_at_default(train: dict) -> dict:
-    """A train settings dict as keys and fingerprints hash it: zoom and calibrate only where
-    they are on, so that those made before the options stay valid."""
+    """A train settings dict as keys and fingerprints hash it: zoom, calibrate and
+    contrastive_from only where they are on, so that those made before the options stay valid."""
     if train.get("zoom", 1.0) == 1.0:
         train.pop("zoom", None)
     if not train.get("calibrate", False):
         train.pop("calibrate", None)
+    if train.get("contrastive_from", 0.0) == 0.0:
+        train.pop("contrastive_from", None)
     return train
 
 
@@ -258,7 +264,8 @@ def recipe_from_doc(doc: RecipeDoc, source: str) -> Recipe:
         LossWeights(t.loss_weights.contrastive, t.loss_weights.delta, t.loss_weights.relation),
         tuple(t.axis_weights.model_dump().values()),
         t.augment.regression, t.augment.contrastive, t.augment.erase, t.augment.random_conv,
-        t.augment.contrastive_rotation_deg, t.cache_mb, t.device, t.threads, zoom=t.zoom, calibrate=t.calibrate)
+        t.augment.contrastive_rotation_deg, t.cache_mb, t.device, t.threads, zoom=t.zoom, calibrate=t.calibrate,
+        contrastive_from=t.contrastive_from)
     c = doc.collect
     v = doc.eval
     return Recipe(doc.name, doc.description, tuple(doc.tasks), doc.hold_out, train,

@@ -247,6 +247,17 @@ class Trainer:
     def _input(self, images: torch.Tensor) -> torch.Tensor:
         return network_input(images, self.t.image_size, self.t.zoom)
 
+    def contrastive_weight(self) -> float:
+        """The contrastive term's weight at this step: off for the first `contrastive_from` of
+        the steps, then rising linearly to its full weight at the last step."""
+        t = self.t
+        start = t.contrastive_from * t.steps
+        if not t.loss_weights.contrastive or self.step < start:
+            return 0.0
+        if not t.contrastive_from:
+            return t.loss_weights.contrastive
+        return t.loss_weights.contrastive * min(1.0, (self.step + 1 - start) / max(1.0, t.steps - start))
+
     def train_step(self) -> dict:
         t, w = self.t, self.t.loss_weights
         dev = self.device
@@ -275,11 +286,12 @@ class Trainer:
                 pred = self.model.relation_from_features(f[li], f[k])
                 losses["relation"] = self._regression_loss(pred, y_all[li] - y_all[k])
                 total = total + w.relation * losses["relation"]
-        if w.contrastive:
+        wc = self.contrastive_weight()
+        if wc:
             va = apply(sample_params(self.con_aug, self.gen), self._views(images))
             vb = apply(sample_params(self.con_aug, self.gen), self._views(images))
             losses["contrastive"] = self.model.contrastive_loss(va, vb)
-            total = total + w.contrastive * losses["contrastive"]
+            total = total + wc * losses["contrastive"]
         self.opt.zero_grad(set_to_none=True)
         total.backward()
         self.opt.step()
