@@ -8,8 +8,8 @@ description: >
   Unlabeled data with as few labels as the paper's: one and three labeled collection
   iterations of ac_2pin (one grasp, point-sampled views), with and without 150 unlabeled
   samples, trained with the contrastive term at weight 1, or at 0.1 warmed up over the second
-  half of the steps, beside the default's training without the term; 50 Relation and 50 Delta
-  trials each.
+  half of the steps, beside the default's training without the term, and the unlabeled
+  samples without it; 50 Relation and 50 Delta trials each.
 paper: >
   20 labeled samples and 150 unlabeled images on an AC 2-pin plug: with the unlabeled
   images, Relation goes from 20% to 100% and Delta from 70% to 100%.
@@ -24,6 +24,8 @@ arms:
   - {label: no_term, edits: {collect: {unlabeled: 0}}}
   - {label: term, edits: {collect: {unlabeled: 0}, train: {loss_weights: {contrastive: 1.0}}}}
   - {label: term_unlabeled, edits: {collect: {unlabeled: 150}, train: {loss_weights: {contrastive: 1.0}}}}
+  # the control: unlabeled rows share the batches (and the BatchNorm statistics) without the term
+  - {label: unlabeled_no_term, edits: {collect: {unlabeled: 150}}}
   # a small weight that comes in once the regression has set the trunk, so it cannot hide the turn early
   - label: term_unlabeled_late
     edits:
