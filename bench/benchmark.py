@@ -7,9 +7,9 @@
 One `insertionctl run TASKS --seeds S --recipe benchmark --out OUT` (default: every shipped
 task; stages already done are reused, so a second call costs only what changed), then
 `insertionctl report OUT --out REPORT`: REPORT/benchmark.md, benchmark.png and report.md.
-With --records, the small files of OUT's runs are first copied into that folder (replacing
-the same task, seed and policy, keeping the rest) and the report is made from it: a
-benchmark longer than one sitting grows there, session by session. --skip-run reports (and
+With --records, the small files of OUT's runs of those tasks and seeds are first copied into
+that folder (replacing the same task, seed and policy, keeping the rest) and the report is
+made from it: a benchmark longer than one sitting grows there, session by session. --skip-run reports (and
 keeps) what OUT already holds.
 Then the wall time of every stage as its stage.json records it (a reused stage shows the time
 of the run that made it), the totals per stage, and this call's own wall time.
@@ -92,11 +92,17 @@ def print_times(rows, run_s: float, report_s: float) -> None:
     print(f"this call: run {run_s:.0f} s, report {report_s:.0f} s, total {run_s + report_s:.0f} s")
 
 
-def keep_records(out: Path, records: Path, out_shown: str) -> list[Path]:
+def keep_records(out: Path, records: Path, out_shown: str, tasks: str | None = None,
+                 seeds: str | None = None) -> list[Path]:
+    """Keep the records of OUT's runs of `tasks` and `seeds` (a,b; None: all): OUT may hold
+    other runs, such as a network retrained later, that must not replace what is kept."""
     from insertionctl.evaluate import benchmark, records as kept
     from insertionctl.evaluate.report import find_summaries
 
     runs = benchmark.benchmark_runs(find_summaries([out]))
+    names = None if tasks is None else {Path(t).stem for t in tasks.split(",")}
+    wanted = None if seeds is None else {int(x) for x in seeds.split(",")}
+    runs = [r for r in runs if (names is None or r.task in names) and (wanted is None or r.seed in wanted)]
     return kept.keep(runs, out, records, out_shown)
 
 
@@ -121,7 +127,8 @@ def main() -> None:
     source = out
     if args.records:
         source = shown(Path(args.records))
-        print(f"kept the records of {len(keep_records(ROOT / out, ROOT / source, out))} runs in {source}")
+        kept = keep_records(ROOT / out, ROOT / source, out, args.tasks, args.seeds)
+        print(f"kept the records of {len(kept)} runs in {source}")
     report_s = call(["report", source, "--out", report])
     print_times(stage_times(ROOT / out, started), run_s, report_s)
 

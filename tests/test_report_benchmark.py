@@ -376,3 +376,24 @@ def test_a_network_that_held_nothing_out_reports_no_held_out_errors(tmp_path):
     result = runner.invoke(app, ["report", str(root), "--out", str(tmp_path / "rep")])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "rep" / "report.md").is_file()
+
+
+def test_bench_benchmark_keeps_only_the_tasks_and_seeds_it_is_given(tmp_path):
+    """bench/benchmark.py --records with --tasks and --seeds: the run folder may hold other
+    runs (a network retrained later), and those must not replace what the records keep."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    kept = make_benchmark(tmp_path / "records")
+    runs = make_benchmark(tmp_path / "runs", {("usb", 0, "spiral"): (150, 4.0, 20.0, 8.0),
+                                              ("usb", 1, "delta"): (100, 2.0, 7.0, 2.5),
+                                              ("ac_2pin", 0, "delta"): (120, 2.0, 7.0, 2.5)}, {})
+    r = subprocess.run([sys.executable, str(root / "bench" / "benchmark.py"), "--tasks", "usb", "--seeds", "0",
+                        "--out", str(runs), "--records", str(kept), "--report", str(tmp_path / "rep"), "--skip-run"],
+                       capture_output=True, text=True, cwd=root, env={**__import__("os").environ, "PYTHONPATH": str(root)})
+    assert r.returncode == 0, r.stderr
+    b = benchmark.build(find_summaries([kept]))
+    assert b.spiral["usb"].summary["successes"] == 150  # usb seed 0: replaced
+    assert b.learned[("usb", 1)].summary["successes"] == EVALS[("usb", 1, "delta")][0]  # another seed: kept
+    assert b.learned[("ac_2pin", 0)].summary["successes"] == EVALS[("ac_2pin", 0, "delta")][0]  # another task: kept
