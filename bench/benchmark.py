@@ -9,8 +9,8 @@ task; stages already done are reused, so a second call costs only what changed),
 `insertionctl report OUT --out REPORT`: REPORT/benchmark.md, benchmark.png and report.md.
 With --records, the small files of OUT's runs of those tasks and seeds are first copied into
 that folder (replacing the same task, seed and policy, keeping the rest) and the report is
-made from it: a benchmark longer than one sitting grows there, session by session. --skip-run reports (and
-keeps) what OUT already holds.
+made from it: a benchmark longer than one sitting grows there, session by session.
+--skip-run reports (and keeps) what OUT already holds.
 Then the wall time of every stage as its stage.json records it (a reused stage shows the time
 of the run that made it), the totals per stage, and this call's own wall time.
 Relative paths are taken from the current folder.
