@@ -1,6 +1,6 @@
-# The unlabeled-data experiment at the paper's scale: its 20 labeled samples are about one
-# Algorithm 1 iteration here, and 3 iterations are where the default inserts about half its
-# trials; experiments/unlabeled_data.yaml gives 20 iterations and finds no headroom.
+# The unlabeled-data experiment at the paper's scale, with as few labeled iterations as the
+# paper's 20 labeled samples, where experiments/unlabeled_data.yaml gives 20 iterations
+# (docs/results/unlabeled_data.md has what each size leaves to gain).
 # `insertionctl experiment bench/studies/unlabeled_few.yaml --out runs/studies/unlabeled_few
 # --report docs/results/unlabeled_data/few`.
 name: unlabeled_few
