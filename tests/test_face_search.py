@@ -120,13 +120,19 @@ def test_the_policy_hands_its_lateral_step_to_the_search_and_keeps_the_networks_
     assert not np.allclose(searching[0].rotation, start.rotation)
 
 
-def test_off_by_default_and_off_keeps_every_stage_key():
+def test_on_by_default_and_off_hashes_as_a_spec_from_before_the_field():
     spec = load_task(resolve_task("key"))
-    assert spec.execution.face_search is None
-    on = dataclasses.replace(spec, execution=dataclasses.replace(spec.execution, face_search=0.0006))
-    assert spec_hash(on) != spec_hash(spec)
+    assert spec.execution.face_search == pytest.approx(0.0006)
+    off = dataclasses.replace(spec, execution=dataclasses.replace(spec.execution, face_search=None))
+    assert spec_hash(off) != spec_hash(spec)
     # left out of the hashed spec while off, as a spec written before the field
-    assert "face_search" not in spec_dict(spec)["execution"] and "face_search" in spec_dict(on)["execution"]
+    assert "face_search" in spec_dict(spec)["execution"] and "face_search" not in spec_dict(off)["execution"]
+
+
+def test_null_in_yaml_turns_it_off(tmp_path):
+    text = resolve_task("key").read_text() + "\nexecution:\n  face_search_mm: null\n"
+    (tmp_path / "key.yaml").write_text(text)
+    assert load_task(tmp_path / "key.yaml").execution.face_search is None
 
 
 @pytest.mark.slow

@@ -442,10 +442,11 @@ class ExecutionDoc(_Doc):
                          "back. Left out, it is null where collection.tilt0_deg is above 0 (the network then corrects "
                          "tilt itself). null steps from the tilt the wrist reads, as Algorithm 2 is written (deg).")
     face_search_mm: PositiveLength | None = Field(
-        None, description="Pressed on the face above the engaged depth, a plug that stops lowering is walked along a "
+        0.6, description="Pressed on the face above the engaged depth, a plug that stops lowering is walked along a "
                           "spiral around where it stalled, out to this radius, its turns at most twice the clearance "
                           "apart; where it drops it is held there, and where the spiral ends the network steps again "
-                          "(docs/decisions/0031-face-search.md). null: the network alone (mm).")
+                          "(docs/decisions/0031-face-search.md, 0035-face-search-by-default.md). null: the network "
+                          "alone, as Algorithm 2 is written (mm).")
     runaway_stop: RunawayStopDoc | None = Field(
         default_factory=RunawayStopDoc,
         description="A residual policy's trial stops as a failure once the TCP is runaway_stop.beyond_mm or "

@@ -279,7 +279,7 @@ class Execution:
     unload_every: int | None = 2  # pressed above the engaged depth: every Nth step does not lower; None: never
     tilt_limit: float | None = 0.0  # residual steps command at most this tilt from the start's (rad); None: any
     engaged_from: Literal["face", "posts"] = "posts"  # engaged_depth counts from the face, or below the deepest post top
-    face_search: float | None = None  # a stalled press searches a spiral out to this radius (m); None: off
+    face_search: float | None = 0.0006  # a stalled press searches a spiral out to this radius (m); None: off
     runaway_stop: RunawayStop | None = RunawayStop()  # None: a trial runs to its timeout wherever it goes
 
 
