@@ -87,6 +87,34 @@ def test_wall_boxes_cover_the_surface_and_stay_out_of_the_bores():
                 assert _inside_any(p, feet), f"face point {p} is not covered"
 
 
+def _crosses(p, q, poly, tol=1e-6) -> bool:
+    """Whether segment p-q runs more than `tol` (m) through convex `poly` shrunk by `tol`."""
+    n, h = halfplanes(poly)
+    lo, hi = 0.0, 1.0
+    for ni, hi_ in zip(n, h - tol):
+        a, b = float(ni @ p) - hi_, float(ni @ (q - p))  # inside where a + t b < 0
+        if abs(b) < 1e-15:
+            if a >= 0:
+                return False
+        elif b > 0:
+            hi = min(hi, -a / b)
+        else:
+            lo = max(lo, -a / b)
+    return (hi - lo) * float(np.linalg.norm(q - p)) > tol
+
+
+def test_a_flat_trapezoid_shell_has_no_blade_across_its_bore():
+    # a Micro-B-like shell: its slanted sides meet the bottom at acute corners, and a box on a
+    # slanted side pulled back by both corners reaches zero length before it leaves the outline
+    outer = np.array([[-3.35, -0.825], [3.35, -0.825], [2.75, 0.825], [-2.75, 0.825]]) * MM
+    bore = np.array([[-2.6, -0.2], [2.6, -0.2], [2.6, 0.6], [-2.6, 0.6]]) * MM
+    boxes = wall_boxes(outer, [bore], 0.0, 0.005)
+    for b in boxes:
+        assert min(b.half_extents[:2]) > 1e-7, f"a degenerate box {b}"
+        f = b.footprint()
+        assert not any(_crosses(f[i], f[(i + 1) % 4], bore) for i in range(4)), f"a box crosses the bore: {b}"
+
+
 def test_a_post_stands_in_the_hole_and_its_bore_runs_through_the_pin():
     spec = load_task("tasks/power_cord.yaml")
     hole, pin = spec.socket.holes[0], spec.plug.pins[0]

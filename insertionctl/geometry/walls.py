@@ -84,7 +84,9 @@ def wall_boxes(outer: np.ndarray, bores: list[np.ndarray], z_low: float, z_high:
             return _rect(a, b, inward, d, cot[0] * d, length - cot[1] * d)
 
         def fits(r):
-            return _inside(r, outer) and _clear_of(r, bores)
+            # a box pulled back to nothing along its edge has no area, so it is clear of every
+            # bore however deep it reaches: it would stand as a zero-width blade across them
+            return polygon_area(r) > _AREA and _inside(r, outer) and _clear_of(r, bores)
 
         d = _deepest(make, fits, min(limit, length / max(sum(cot), 1e-12)))
         if d > min_depth:
