@@ -3,12 +3,14 @@ hole, a bore in the pin), checked on the geometry alone."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from contact_probe import touches
 
 from insertionctl.geometry.compound import bore_outlines, hole_pieces, pin_pieces, post_outlines
-from insertionctl.geometry.outline import halfplanes, intersect_convex, point_in_convex, polygon_area
+from insertionctl.geometry.outline import halfplanes, intersect_convex, point_in_convex, polygon_area, transform
 from insertionctl.geometry.plug import plug_parts
 from insertionctl.geometry.primitives import Box
 from insertionctl.geometry.walls import wall_boxes
@@ -17,6 +19,7 @@ from insertionctl.spec.fingerprint import spec_dict
 from insertionctl.spec.task import Lobe, Pin, Profile
 
 MM = 1e-3
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _inside_any(p, polys, tol=0.0):
@@ -113,6 +116,27 @@ def test_a_flat_trapezoid_shell_has_no_blade_across_its_bore():
         assert min(b.half_extents[:2]) > 1e-7, f"a degenerate box {b}"
         f = b.footprint()
         assert not any(_crosses(f[i], f[(i + 1) % 4], bore) for i in range(4)), f"a box crosses the bore: {b}"
+
+
+def _task_files_with_posts() -> list[str]:
+    from insertionctl.spec import list_tasks
+
+    paths = [str(p) for p in list_tasks()] + sorted(str(p) for p in (ROOT / "bench" / "heldout").glob("*.yaml"))
+    return [p for p in paths if any(h.posts for h in load_task(p).socket.holes)]
+
+
+@pytest.mark.parametrize("path", _task_files_with_posts(), ids=lambda p: Path(p).stem)
+def test_inserted_no_plug_part_stands_in_a_post(path):
+    # the plug's bores are derived from the posts, so any overlap is the builder's own error; a
+    # shipped or held-out connector whose oracle cannot insert is the symptom
+    spec = load_task(path)
+    posts = [transform(p, hole.offset, hole.yaw) for hole in spec.socket.holes for p in post_outlines(hole)]
+    for part in plug_parts(spec.plug)[:-1]:  # the body stands above the socket
+        f = part.footprint()
+        for post in posts:
+            x = intersect_convex(f, post)
+            assert len(x) < 3 or polygon_area(x) < 1e-12, f"{part} overlaps a post"
+            assert not any(_crosses(f[i], f[(i + 1) % len(f)], post) for i in range(len(f))), f"{part} crosses a post"
 
 
 def test_a_post_stands_in_the_hole_and_its_bore_runs_through_the_pin():
