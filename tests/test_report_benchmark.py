@@ -381,6 +381,7 @@ def test_a_network_that_held_nothing_out_reports_no_held_out_errors(tmp_path):
 def test_bench_benchmark_keeps_only_the_tasks_and_seeds_it_is_given(tmp_path):
     """bench/benchmark.py --records with --tasks and --seeds: the run folder may hold other
     runs (a network retrained later), and those must not replace what the records keep."""
+    import os
     import subprocess
     import sys
 
@@ -391,7 +392,7 @@ def test_bench_benchmark_keeps_only_the_tasks_and_seeds_it_is_given(tmp_path):
                                               ("ac_2pin", 0, "delta"): (120, 2.0, 7.0, 2.5)}, {})
     r = subprocess.run([sys.executable, str(root / "bench" / "benchmark.py"), "--tasks", "usb", "--seeds", "0",
                         "--out", str(runs), "--records", str(kept), "--report", str(tmp_path / "rep"), "--skip-run"],
-                       capture_output=True, text=True, cwd=root, env={**__import__("os").environ, "PYTHONPATH": str(root)})
+                       capture_output=True, text=True, cwd=root, env={**os.environ, "PYTHONPATH": str(root)})
     assert r.returncode == 0, r.stderr
     b = benchmark.build(find_summaries([kept]))
     assert b.spiral["usb"].summary["successes"] == 150  # usb seed 0: replaced
